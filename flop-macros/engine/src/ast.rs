@@ -1,0 +1,338 @@
+//! The model of the macro's input: the `plant!` DSL as parsed tokens.
+//!
+//! Parsing only checks the shape of the input (sections, separators, that expressions
+//! are Rust expressions). Names, sizes and the mathematics are checked later, in
+//! [`crate::lower`], which keeps the original tokens of every item here so that each
+//! error can point at them.
+
+use proc_macro2::Span;
+use syn::parse::{Parse, ParseStream};
+use syn::punctuated::Punctuated;
+use syn::spanned::Spanned;
+use syn::{braced, parenthesized, Attribute, Expr, Ident, Token, Visibility};
+
+/// A whole `plant!` invocation: one plant.
+pub struct PlantDef {
+    /// Outer attributes, doc comments among them; copied onto the generated struct.
+    pub attrs: Vec<Attribute>,
+    /// Visibility of the generated items.
+    pub vis: Visibility,
+    /// The plant's type name.
+    pub name: Ident,
+    /// `params { name: default, .. }`.
+    pub params: Vec<ParamDef>,
+    /// `state { .. }`, with the span of the section keyword.
+    pub states: Option<(Span, Vec<Ident>)>,
+    /// `input { .. }`.
+    pub inputs: Option<(Span, Vec<Ident>)>,
+    /// `dynamics { .. }`.
+    pub dynamics: Option<(Span, Vec<DynStmt>)>,
+    /// `cost { .. }`.
+    pub cost: Option<CostDef>,
+    /// Span of the plant's name, where errors about the whole plant point.
+    pub span: Span,
+}
+
+/// One parameter and its default value.
+pub struct ParamDef {
+    /// The parameter's name.
+    pub name: Ident,
+    /// Its default, a constant expression.
+    pub default: Expr,
+}
+
+/// A statement of the `dynamics` block.
+pub enum DynStmt {
+    /// `let name = value;`
+    Let {
+        /// The bound name.
+        name: Ident,
+        /// Its value.
+        value: Expr,
+    },
+    /// `der(state) = value;`
+    Der {
+        /// The state whose derivative this defines.
+        state: Ident,
+        /// Its value.
+        value: Expr,
+    },
+}
+
+/// A matrix weight: `diag(a, b, ..)` or `[[a, b], [c, d]]`, kept as the user's
+/// expression and interpreted in [`crate::lower`].
+pub struct MatrixDef {
+    /// The key's name (`Q`, `S` or `R`).
+    pub key: Ident,
+    /// The matrix expression.
+    pub value: Expr,
+}
+
+/// The `cost { .. }` block.
+pub struct CostDef {
+    /// Span of the `cost` keyword.
+    pub span: Span,
+    /// `let` bindings usable in the penalties.
+    pub lets: Vec<(Ident, Expr)>,
+    /// `target { state: value, .. }`; states not named have target 0.
+    pub target: Vec<(Ident, Expr)>,
+    /// `Q = ..;`
+    pub q: Option<MatrixDef>,
+    /// `S = ..;`
+    pub s: Option<MatrixDef>,
+    /// `R = ..;`
+    pub r: Option<MatrixDef>,
+    /// `penalty = ..;`, g(x).
+    pub penalty: Option<Expr>,
+    /// `input_penalty = ..;`, g(u).
+    pub input_penalty: Option<Expr>,
+    /// `dtau = ..;`
+    pub dtau: Option<Expr>,
+}
+
+const SECTIONS: &str = "`params`, `state`, `input`, `dynamics` or `cost`";
+const COST_KEYS: &str = "`target`, `Q`, `S`, `R`, `penalty`, `input_penalty`, `dtau` or `let`";
+
+fn names(input: ParseStream) -> syn::Result<Vec<Ident>> {
+    let content;
+    braced!(content in input);
+    let list = Punctuated::<Ident, Token![,]>::parse_terminated(&content)?;
+    Ok(list.into_iter().collect())
+}
+
+fn duplicate_section(span: Span, what: &str) -> syn::Error {
+    syn::Error::new(
+        span,
+        format!("`{what}` is given twice; merge the two sections into one"),
+    )
+}
+
+impl Parse for PlantDef {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        let attrs = input.call(Attribute::parse_outer)?;
+        let vis: Visibility = input.parse()?;
+        let name: Ident = input.parse().map_err(|e| {
+            syn::Error::new(
+                e.span(),
+                "expected the plant's name, as in `plant! { pub CartPole { .. } }`",
+            )
+        })?;
+        let body;
+        braced!(body in input);
+        let mut def = PlantDef {
+            attrs,
+            vis,
+            span: name.span(),
+            name,
+            params: Vec::new(),
+            states: None,
+            inputs: None,
+            dynamics: None,
+            cost: None,
+        };
+        let mut seen_params = false;
+        while !body.is_empty() {
+            let key: Ident = body.parse().map_err(|e| {
+                syn::Error::new(e.span(), format!("expected a section: {SECTIONS}"))
+            })?;
+            let span = key.span();
+            match key.to_string().as_str() {
+                "params" => {
+                    if seen_params {
+                        return Err(duplicate_section(span, "params"));
+                    }
+                    seen_params = true;
+                    let content;
+                    braced!(content in body);
+                    while !content.is_empty() {
+                        let name: Ident = content.parse()?;
+                        content.parse::<Token![:]>().map_err(|e| {
+                            syn::Error::new(
+                                e.span(),
+                                format!("expected `:` and a default value, as in `{name}: 1.0`"),
+                            )
+                        })?;
+                        let default: Expr = content.parse()?;
+                        def.params.push(ParamDef { name, default });
+                        if content.is_empty() {
+                            break;
+                        }
+                        content.parse::<Token![,]>()?;
+                    }
+                }
+                "state" | "input" => {
+                    let list = names(&body)?;
+                    let slot = if key == "state" {
+                        &mut def.states
+                    } else {
+                        &mut def.inputs
+                    };
+                    if slot.is_some() {
+                        return Err(duplicate_section(span, &key.to_string()));
+                    }
+                    *slot = Some((span, list));
+                }
+                "dynamics" => {
+                    if def.dynamics.is_some() {
+                        return Err(duplicate_section(span, "dynamics"));
+                    }
+                    let content;
+                    braced!(content in body);
+                    let mut stmts = Vec::new();
+                    while !content.is_empty() {
+                        stmts.push(content.parse()?);
+                    }
+                    def.dynamics = Some((span, stmts));
+                }
+                "cost" => {
+                    if def.cost.is_some() {
+                        return Err(duplicate_section(span, "cost"));
+                    }
+                    def.cost = Some(parse_cost(span, &body)?);
+                }
+                other => {
+                    return Err(syn::Error::new(
+                        span,
+                        format!("unknown section `{other}`; expected {SECTIONS}"),
+                    ))
+                }
+            }
+        }
+        Ok(def)
+    }
+}
+
+impl Parse for DynStmt {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        if input.peek(Token![let]) {
+            input.parse::<Token![let]>()?;
+            let name: Ident = input.parse()?;
+            input.parse::<Token![=]>()?;
+            let value: Expr = input.parse()?;
+            input.parse::<Token![;]>()?;
+            return Ok(DynStmt::Let { name, value });
+        }
+        let key: Ident = input.parse().map_err(|e| {
+            syn::Error::new(e.span(), "expected `let name = ..;` or `der(state) = ..;`")
+        })?;
+        if key != "der" {
+            return Err(syn::Error::new(
+                key.span(),
+                format!("expected `let {key} = ..;` or `der(state) = ..;`"),
+            ));
+        }
+        let content;
+        parenthesized!(content in input);
+        let state: Ident = content.parse()?;
+        if !content.is_empty() {
+            return Err(content.error("`der(..)` takes one state name"));
+        }
+        input.parse::<Token![=]>()?;
+        let value: Expr = input.parse()?;
+        input.parse::<Token![;]>()?;
+        Ok(DynStmt::Der { state, value })
+    }
+}
+
+fn parse_cost(span: Span, input: ParseStream) -> syn::Result<CostDef> {
+    let content;
+    braced!(content in input);
+    let mut cost = CostDef {
+        span,
+        lets: Vec::new(),
+        target: Vec::new(),
+        q: None,
+        s: None,
+        r: None,
+        penalty: None,
+        input_penalty: None,
+        dtau: None,
+    };
+    let mut seen_target = false;
+    while !content.is_empty() {
+        if content.peek(Token![let]) {
+            content.parse::<Token![let]>()?;
+            let name: Ident = content.parse()?;
+            content.parse::<Token![=]>()?;
+            let value: Expr = content.parse()?;
+            content.parse::<Token![;]>()?;
+            cost.lets.push((name, value));
+            continue;
+        }
+        let key: Ident = content
+            .parse()
+            .map_err(|e| syn::Error::new(e.span(), format!("expected {COST_KEYS}")))?;
+        let twice = || syn::Error::new(key.span(), format!("`{key}` is given twice in `cost`"));
+        if key == "target" {
+            if seen_target {
+                return Err(twice());
+            }
+            seen_target = true;
+            let inner;
+            braced!(inner in content);
+            while !inner.is_empty() {
+                let name: Ident = inner.parse()?;
+                inner.parse::<Token![:]>()?;
+                let value: Expr = inner.parse()?;
+                cost.target.push((name, value));
+                if inner.is_empty() {
+                    break;
+                }
+                inner.parse::<Token![,]>()?;
+            }
+            if content.peek(Token![;]) {
+                content.parse::<Token![;]>()?;
+            }
+            continue;
+        }
+        content.parse::<Token![=]>().map_err(|e| {
+            syn::Error::new(
+                e.span(),
+                format!("expected `=` after `{key}`, as in `{key} = ..;`"),
+            )
+        })?;
+        let value: Expr = content.parse()?;
+        content.parse::<Token![;]>()?;
+        let matrix = |key: &Ident, value: Expr| MatrixDef {
+            key: key.clone(),
+            value,
+        };
+        let name = key.to_string();
+        match name.as_str() {
+            "Q" | "S" | "R" => {
+                let slot = match name.as_str() {
+                    "Q" => &mut cost.q,
+                    "S" => &mut cost.s,
+                    _ => &mut cost.r,
+                };
+                if slot.is_some() {
+                    return Err(twice());
+                }
+                *slot = Some(matrix(&key, value));
+            }
+            "penalty" | "input_penalty" | "dtau" => {
+                let slot = match name.as_str() {
+                    "penalty" => &mut cost.penalty,
+                    "input_penalty" => &mut cost.input_penalty,
+                    _ => &mut cost.dtau,
+                };
+                if slot.is_some() {
+                    return Err(twice());
+                }
+                *slot = Some(value);
+            }
+            _ => {
+                return Err(syn::Error::new(
+                    key.span(),
+                    format!("unknown cost entry `{key}`; expected {COST_KEYS}"),
+                ))
+            }
+        }
+    }
+    Ok(cost)
+}
+
+/// The span of an expression, for errors.
+pub fn span_of(e: &Expr) -> Span {
+    e.span()
+}

@@ -1,0 +1,610 @@
+//! Emission: straight-line Rust for every generated function of a plant.
+//!
+//! Each function evaluates a set of root nodes. Its body walks the cone of those
+//! roots in id order (a topological order): leaves are loaded into locals named as in
+//! the DSL, a node used more than once (or named by a user's `let`) becomes a named
+//! `let`, everything else is inlined into its single parent. Parentheses follow the
+//! tree exactly, so the emitted code evaluates the same floating-point operations in
+//! the same order as the IR.
+
+use std::collections::{HashMap, HashSet};
+
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::derive::Derived;
+use crate::graph::{Binary, Cmp, Id, Node, Unary, Var};
+use crate::lower::Model;
+
+/// Names the generated functions use for their own arguments and results.
+const INTERNAL: &[&str] = &["state", "input", "out", "self", "Self"];
+
+/// Operator precedence of an emitted expression, loosest first.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Prec {
+    Sum,
+    Product,
+    Prefix,
+    Atom,
+}
+
+/// One function body being emitted.
+struct Body<'a> {
+    model: &'a Model,
+    names: HashMap<Id, Ident>,
+    taken: HashSet<String>,
+    counter: usize,
+}
+
+impl<'a> Body<'a> {
+    fn new(model: &'a Model) -> Self {
+        let mut taken: HashSet<String> = INTERNAL.iter().map(|s| s.to_string()).collect();
+        for name in model
+            .states
+            .iter()
+            .chain(&model.inputs)
+            .chain(model.params.iter().map(|(n, _)| n))
+        {
+            taken.insert(name.to_string());
+        }
+        taken.extend(model.hints.values().cloned());
+        Body {
+            model,
+            names: HashMap::new(),
+            taken,
+            counter: 0,
+        }
+    }
+
+    fn fresh(&mut self, hint: Option<&str>) -> Ident {
+        let used: HashSet<String> = self.names.values().map(|n| n.to_string()).collect();
+        if let Some(h) = hint {
+            if !used.contains(h) && !INTERNAL.contains(&h) {
+                return format_ident!("{}", h);
+            }
+            for k in 2.. {
+                let c = format!("{h}_{k}");
+                if !used.contains(&c) && !self.taken.contains(&c) {
+                    return format_ident!("{}", c);
+                }
+            }
+        }
+        loop {
+            self.counter += 1;
+            let c = format!("t{}", self.counter);
+            if !used.contains(&c) && !self.taken.contains(&c) {
+                return format_ident!("{}", c);
+            }
+        }
+    }
+
+    fn var_name(&self, v: Var) -> String {
+        let raw = match v {
+            Var::State(i) => self.model.states[i].to_string(),
+            Var::Input(i) => self.model.inputs[i].to_string(),
+            Var::Param(i) => self.model.params[i].0.to_string(),
+        };
+        if INTERNAL.contains(&raw.as_str()) {
+            format!("{raw}_")
+        } else {
+            raw
+        }
+    }
+
+    /// The `let` statements computing every shared node of `roots`, and one expression
+    /// per root.
+    fn emit(&mut self, roots: &[Id]) -> (Vec<TokenStream>, Vec<TokenStream>) {
+        let g = &self.model.graph;
+        let cone = g.cone(roots);
+        let mut uses: HashMap<Id, usize> = HashMap::new();
+        for &id in &cone {
+            for c in g.node(id).children() {
+                *uses.entry(c).or_default() += 1;
+            }
+        }
+        for r in roots {
+            *uses.entry(*r).or_default() += 1;
+        }
+        let mut lets = Vec::new();
+        for &id in &cone {
+            let node = g.node(id);
+            let shared = uses.get(&id).copied().unwrap_or(0) > 1;
+            let materialise = match node {
+                Node::Const(_) => false,
+                Node::Var(_) | Node::Select { .. } => true,
+                _ => shared || self.model.hints.contains_key(&id),
+            };
+            if !materialise {
+                continue;
+            }
+            let (name, value) = match node {
+                Node::Var(v) => {
+                    let name = format_ident!("{}", self.var_name(v));
+                    let value = match v {
+                        Var::State(i) => {
+                            let i = Literal::usize_unsuffixed(i);
+                            quote!(state[#i])
+                        }
+                        Var::Input(i) => {
+                            let i = Literal::usize_unsuffixed(i);
+                            quote!(input[#i])
+                        }
+                        Var::Param(i) => {
+                            let field = &self.model.params[i].0;
+                            quote!(self.params.#field)
+                        }
+                    };
+                    (name, value)
+                }
+                _ => {
+                    let hint = self.model.hints.get(&id).cloned();
+                    let name = self.fresh(hint.as_deref());
+                    let value = self.render_node(node).0;
+                    (name, value)
+                }
+            };
+            lets.push(quote!(let #name = #value;));
+            self.names.insert(id, name);
+        }
+        let exprs = roots.iter().map(|&r| self.render(r).0).collect();
+        (lets, exprs)
+    }
+
+    /// Renders a reference to `id`: its name if it has one, else its expression.
+    fn render(&self, id: Id) -> (TokenStream, Prec) {
+        if let Some(name) = self.names.get(&id) {
+            return (quote!(#name), Prec::Atom);
+        }
+        self.render_node(self.model.graph.node(id))
+    }
+
+    fn at_least(&self, id: Id, min: Prec) -> TokenStream {
+        let (t, p) = self.render(id);
+        if p >= min {
+            t
+        } else {
+            quote!((#t))
+        }
+    }
+
+    fn render_node(&self, node: Node) -> (TokenStream, Prec) {
+        match node {
+            Node::Const(bits) => render_const(f64::from_bits(bits)),
+            Node::Var(v) => {
+                let name = format_ident!("{}", self.var_name(v));
+                (quote!(#name), Prec::Atom)
+            }
+            Node::Unary(Unary::Neg, a) => {
+                let a = self.at_least(a, Prec::Prefix);
+                (quote!(-#a), Prec::Prefix)
+            }
+            Node::Unary(op, a) => {
+                let a = self.at_least(a, Prec::Atom);
+                let f = format_ident!("{}", unary_name(op));
+                (quote!(#a.#f()), Prec::Atom)
+            }
+            Node::Binary(op @ (Binary::Add | Binary::Sub), a, b) => {
+                let l = self.at_least(a, Prec::Sum);
+                let r = self.at_least(b, Prec::Product);
+                let t = if op == Binary::Add {
+                    quote!(#l + #r)
+                } else {
+                    quote!(#l - #r)
+                };
+                (t, Prec::Sum)
+            }
+            Node::Binary(op @ (Binary::Mul | Binary::Div), a, b) => {
+                let l = self.at_least(a, Prec::Product);
+                let r = self.at_least(b, Prec::Prefix);
+                // A prefix right operand needs no parentheses: `a * -b` and `a / -b * c`
+                // parse as the tree says, because unary minus binds tighter than `*`.
+                let t = if op == Binary::Mul {
+                    quote!(#l * #r)
+                } else {
+                    quote!(#l / #r)
+                };
+                (t, Prec::Product)
+            }
+            Node::Binary(op, a, b) => {
+                let l = self.at_least(a, Prec::Atom);
+                let r = self.render(b).0;
+                let f = format_ident!(
+                    "{}",
+                    match op {
+                        Binary::Powf => "powf",
+                        Binary::Atan2 => "atan2",
+                        _ => "hypot",
+                    }
+                );
+                (quote!(#l.#f(#r)), Prec::Atom)
+            }
+            Node::Powi(a, n) => {
+                let l = self.at_least(a, Prec::Atom);
+                let n = Literal::i32_unsuffixed(n);
+                (quote!(#l.powi(#n)), Prec::Atom)
+            }
+            Node::Select {
+                cmp,
+                lhs,
+                rhs,
+                then,
+                otherwise,
+            } => {
+                let l = self.at_least(lhs, Prec::Sum);
+                let r = self.at_least(rhs, Prec::Sum);
+                let op = match cmp {
+                    Cmp::Lt => quote!(<),
+                    Cmp::Le => quote!(<=),
+                    Cmp::Gt => quote!(>),
+                    Cmp::Ge => quote!(>=),
+                };
+                let t = self.render(then).0;
+                let o = self.render(otherwise).0;
+                (quote!(if #l #op #r { #t } else { #o }), Prec::Atom)
+            }
+        }
+    }
+}
+
+fn unary_name(op: Unary) -> &'static str {
+    match op {
+        Unary::Neg => "neg",
+        Unary::Sin => "sin",
+        Unary::Cos => "cos",
+        Unary::Tan => "tan",
+        Unary::Asin => "asin",
+        Unary::Acos => "acos",
+        Unary::Atan => "atan",
+        Unary::Sinh => "sinh",
+        Unary::Cosh => "cosh",
+        Unary::Tanh => "tanh",
+        Unary::Exp => "exp",
+        Unary::Ln => "ln",
+        Unary::Sqrt => "sqrt",
+        Unary::Abs => "abs",
+        Unary::Signum => "signum",
+    }
+}
+
+fn render_const(v: f64) -> (TokenStream, Prec) {
+    if !v.is_finite() {
+        // Unreachable by construction (constants are folded only when finite); kept
+        // total so that emission can never panic.
+        return (quote!(::core::f64::NAN), Prec::Atom);
+    }
+    let magnitude = v.abs();
+    let lit = if magnitude == std::f64::consts::PI {
+        quote!(::core::f64::consts::PI)
+    } else if magnitude == std::f64::consts::E {
+        quote!(::core::f64::consts::E)
+    } else {
+        let l = Literal::f64_unsuffixed(magnitude);
+        quote!(#l)
+    };
+    if v < 0.0 {
+        (quote!(-#lit), Prec::Prefix)
+    } else {
+        (lit, Prec::Atom)
+    }
+}
+
+/// Row and column of entry `k` of a row-major matrix with `cols` columns, as literals.
+fn index_pair(k: usize, cols: usize) -> (Literal, Literal) {
+    (
+        Literal::usize_unsuffixed(k / cols),
+        Literal::usize_unsuffixed(k % cols),
+    )
+}
+
+fn vector(lets: Vec<TokenStream>, exprs: Vec<TokenStream>, len: usize) -> TokenStream {
+    let len = Literal::usize_unsuffixed(len);
+    quote! {
+        #(#lets)*
+        ::flop_runtime::SVector::<f64, #len>::from([#(#exprs),*])
+    }
+}
+
+fn matrix(body: &mut Body, entries: &[Vec<Id>], rows: usize, cols: usize) -> TokenStream {
+    let roots: Vec<Id> = entries.iter().flatten().copied().collect();
+    let (lets, exprs) = body.emit(&roots);
+    let mut sets = Vec::new();
+    for (k, e) in exprs.into_iter().enumerate() {
+        if body.model.graph.as_const(roots[k]) == Some(0.0) {
+            continue;
+        }
+        let (i, j) = index_pair(k, cols);
+        sets.push(quote!(out[(#i, #j)] = #e;));
+    }
+    let (rows, cols) = (
+        Literal::usize_unsuffixed(rows),
+        Literal::usize_unsuffixed(cols),
+    );
+    let ty = quote!(::flop_runtime::SMatrix::<f64, #rows, #cols>);
+    if sets.is_empty() {
+        quote! { #(#lets)* #ty::zeros() }
+    } else {
+        quote! {
+            #(#lets)*
+            let mut out = #ty::zeros();
+            #(#sets)*
+            out
+        }
+    }
+}
+
+fn doc_lines(lines: &[String]) -> TokenStream {
+    let docs = lines.iter().map(|l| quote!(#[doc = #l]));
+    quote!(#(#docs)*)
+}
+
+/// A constant square matrix: `from_diagonal` when it is diagonal, else row by row.
+fn matrix_literal(m: &[Vec<f64>]) -> TokenStream {
+    let n = Literal::usize_unsuffixed(m.len());
+    let diagonal = m
+        .iter()
+        .enumerate()
+        .all(|(i, row)| row.iter().enumerate().all(|(j, &v)| i == j || v == 0.0));
+    if diagonal {
+        let d = m.iter().enumerate().map(|(i, row)| render_const(row[i]).0);
+        return quote!(::flop_runtime::SMatrix::<f64, #n, #n>::from_diagonal(&::flop_runtime::SVector::<f64, #n>::from([#(#d),*])));
+    }
+    let rows = m.iter().map(|row| {
+        let r = row.iter().map(|&v| render_const(v).0);
+        quote!([#(#r),*])
+    });
+    quote!(::flop_runtime::SMatrix::<f64, #n, #n>::from_row_slice([#(#rows),*].as_flattened()))
+}
+
+/// The generated plant items: params struct, plant struct and its `Plant` impl.
+pub fn emit(model: &Model, derived: &Derived) -> TokenStream {
+    let n = Literal::usize_unsuffixed(model.states.len());
+    let m = Literal::usize_unsuffixed(model.inputs.len());
+    let (nn, mm) = (model.states.len(), model.inputs.len());
+    let name = &model.name;
+    let vis = &model.vis;
+    let attrs = &model.attrs;
+    let params_struct = params_items(model);
+    let params_name = format_ident!("{}Params", name);
+    let plant_name = name.to_string();
+    let state_names = model.states.iter().map(|s| s.to_string());
+    let input_names = model.inputs.iter().map(|s| s.to_string());
+
+    let mut equations: Vec<String> = vec![" Dynamics, as written:".into(), String::new()];
+    equations.extend(model.equations.iter().map(|e| format!(" - `{e}`")));
+    let equations_doc = doc_lines(&equations);
+
+    let dynamics = vector_fn(model, &model.f, nn);
+    let phi = vector_fn(model, &derived.phi, nn);
+    let offset = vector_fn(model, &derived.c, nn);
+    let h = matrix(&mut Body::new(model), &derived.h, nn, mm);
+    let phi_jac = matrix(&mut Body::new(model), &derived.phi_jac, nn, nn);
+    let hu_jac = matrix(&mut Body::new(model), &derived.hu_jac, nn, nn);
+    let penalty = scalar_fn(model, model.cost.penalty);
+    let gamma = vector_fn(model, &derived.gamma, nn);
+    let gu = scalar_fn(model, model.cost.input_penalty);
+    let gu_grad = vector_fn(model, &derived.gu_grad, mm);
+    let gu_hess = matrix(&mut Body::new(model), &derived.gu_hess, mm, mm);
+
+    // The fused evaluation: one body, all temporaries shared.
+    let fused = {
+        let mut body = Body::new(model);
+        let roots: Vec<Id> = derived
+            .phi
+            .iter()
+            .chain(derived.phi_jac.iter().flatten())
+            .chain(derived.h.iter().flatten())
+            .chain(&derived.gamma)
+            .copied()
+            .collect();
+        let (lets, exprs) = body.emit(&roots);
+        let mut exprs = exprs.into_iter().zip(roots.iter().copied());
+        let phi_e: Vec<_> = exprs.by_ref().take(nn).map(|(e, _)| e).collect();
+        let mut sets_phi = Vec::new();
+        for (k, (e, r)) in exprs.by_ref().take(nn * nn).enumerate() {
+            if model.graph.as_const(r) != Some(0.0) {
+                let (i, j) = index_pair(k, nn);
+                sets_phi.push(quote!(phi_jacobian[(#i, #j)] = #e;));
+            }
+        }
+        let mut sets_h = Vec::new();
+        for (k, (e, r)) in exprs.by_ref().take(nn * mm).enumerate() {
+            if model.graph.as_const(r) != Some(0.0) {
+                let (i, j) = index_pair(k, mm);
+                sets_h.push(quote!(input_matrix[(#i, #j)] = #e;));
+            }
+        }
+        let gamma_e: Vec<_> = exprs.map(|(e, _)| e).collect();
+        let mut_phi = if sets_phi.is_empty() {
+            quote!()
+        } else {
+            quote!(mut)
+        };
+        let mut_h = if sets_h.is_empty() {
+            quote!()
+        } else {
+            quote!(mut)
+        };
+        quote! {
+            #(#lets)*
+            let #mut_phi phi_jacobian = ::flop_runtime::SMatrix::<f64, #n, #n>::zeros();
+            #(#sets_phi)*
+            let #mut_h input_matrix = ::flop_runtime::SMatrix::<f64, #n, #m>::zeros();
+            #(#sets_h)*
+            ::flop_runtime::FusedEval {
+                drift: ::flop_runtime::SVector::<f64, #n>::from([#(#phi_e),*]),
+                phi_jacobian,
+                input_matrix,
+                penalty_gradient: ::flop_runtime::SVector::<f64, #n>::from([#(#gamma_e),*]),
+            }
+        }
+    };
+
+    let has_gu = model.graph.as_const(model.cost.input_penalty) != Some(0.0);
+    let target = model.cost.target.iter().map(|&v| render_const(v).0);
+    let q = matrix_literal(&model.cost.q);
+    let s = matrix_literal(&model.cost.s);
+    let r = matrix_literal(&model.cost.r);
+    let dtau = render_const(model.cost.dtau).0;
+    let penalty_doc = match &model.cost.penalty_text {
+        Some(t) => format!(" g(x) = `{t}`."),
+        None => " g(x) = 0: the plant declares no `penalty`.".into(),
+    };
+    let input_penalty_doc = match &model.cost.input_penalty_text {
+        Some(t) => format!(" g(u) = `{t}`."),
+        None => " g(u) = 0: the plant declares no `input_penalty`.".into(),
+    };
+
+    quote! {
+        #params_struct
+
+        #(#attrs)*
+        #[doc = ""]
+        #equations_doc
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        #vis struct #name {
+            /// The plant's parameters: runtime values, never differentiated.
+            pub params: #params_name,
+        }
+
+        impl #name {
+            /// A plant with the given parameters.
+            pub const fn new(params: #params_name) -> Self {
+                Self { params }
+            }
+        }
+
+        #[automatically_derived]
+        #[allow(unused_variables, clippy::all)]
+        impl ::flop_runtime::Plant<#n, #m> for #name {
+            const NAME: &'static str = #plant_name;
+            const STATE_NAMES: [&'static str; #n] = [#(#state_names),*];
+            const INPUT_NAMES: [&'static str; #m] = [#(#input_names),*];
+            const HAS_INPUT_PENALTY: bool = #has_gu;
+
+            fn default_cost() -> ::flop_runtime::CostSpec<#n, #m> {
+                ::flop_runtime::CostSpec {
+                    target: ::flop_runtime::SVector::<f64, #n>::from([#(#target),*]),
+                    q: #q,
+                    s: #s,
+                    r: #r,
+                    dtau: #dtau,
+                }
+            }
+
+            #equations_doc
+            fn dynamics(&self, state: &::flop_runtime::SVector<f64, #n>, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SVector<f64, #n> {
+                #dynamics
+            }
+
+            fn drift(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SVector<f64, #n> {
+                #phi
+            }
+
+            fn input_matrix(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SMatrix<f64, #n, #m> {
+                #h
+            }
+
+            fn offset(&self) -> ::flop_runtime::SVector<f64, #n> {
+                #offset
+            }
+
+            fn drift_jacobian(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SMatrix<f64, #n, #n> {
+                #phi_jac
+            }
+
+            fn input_jacobian(&self, state: &::flop_runtime::SVector<f64, #n>, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SMatrix<f64, #n, #n> {
+                #hu_jac
+            }
+
+            #[doc = #penalty_doc]
+            fn penalty(&self, state: &::flop_runtime::SVector<f64, #n>) -> f64 {
+                #penalty
+            }
+
+            fn penalty_gradient(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SVector<f64, #n> {
+                #gamma
+            }
+
+            #[doc = #input_penalty_doc]
+            fn input_penalty(&self, input: &::flop_runtime::SVector<f64, #m>) -> f64 {
+                #gu
+            }
+
+            fn input_penalty_gradient(&self, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SVector<f64, #m> {
+                #gu_grad
+            }
+
+            fn input_penalty_hessian(&self, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SMatrix<f64, #m, #m> {
+                #gu_hess
+            }
+
+            fn fused(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::FusedEval<#n, #m> {
+                #fused
+            }
+        }
+    }
+}
+
+fn vector_fn(model: &Model, roots: &[Id], len: usize) -> TokenStream {
+    let mut body = Body::new(model);
+    let (lets, exprs) = body.emit(roots);
+    vector(lets, exprs, len)
+}
+
+fn scalar_fn(model: &Model, root: Id) -> TokenStream {
+    let mut body = Body::new(model);
+    let (lets, mut exprs) = body.emit(&[root]);
+    let e = exprs.pop().unwrap_or_else(|| quote!(0.0));
+    quote! { #(#lets)* #e }
+}
+
+/// The parameter struct alone: what the stub emits after an error, so that the rest of
+/// the user's crate still finds the types.
+pub fn params_items(model: &Model) -> TokenStream {
+    let vis = &model.vis;
+    let params_name = format_ident!("{}Params", model.name);
+    let fields = model.params.iter().map(|(n, _)| n);
+    let defaults = model.params.iter().map(|(n, v)| {
+        let v = render_const(*v).0;
+        quote!(#n: #v)
+    });
+    let docs = model
+        .params
+        .iter()
+        .map(|(n, v)| format!(" `{n}`, default {v}."));
+    let doc = format!(
+        " Parameters of [`{}`], with the defaults declared in `params`.",
+        model.name
+    );
+    quote! {
+        #[doc = #doc]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        #vis struct #params_name {
+            #(#[doc = #docs] pub #fields: f64,)*
+        }
+
+        impl ::core::default::Default for #params_name {
+            fn default() -> Self {
+                Self { #(#defaults),* }
+            }
+        }
+    }
+}
+
+/// The stub emitted next to the errors: the plant and params structs without the
+/// `Plant` impl.
+pub fn stub(model: &Model) -> TokenStream {
+    let name = &model.name;
+    let vis = &model.vis;
+    let params_name = format_ident!("{}Params", name);
+    let params = params_items(model);
+    quote! {
+        #params
+        /// The plant could not be generated; see the errors above.
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        #vis struct #name {
+            /// The plant's parameters.
+            pub params: #params_name,
+        }
+    }
+}

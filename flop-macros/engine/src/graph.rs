@@ -1,0 +1,637 @@
+//! The intermediate representation: a hash-consed arena of scalar expression nodes.
+//!
+//! Every expression the DSL describes, and every derivative of it, lives in one
+//! [`Graph`]. Nodes are stored once (a map from node to [`Id`] makes equal
+//! subexpressions share one id, in the manner of `egg`), children always have smaller
+//! ids than their parents (so id order is a topological order), and the constructors
+//! simplify as they build: constant folding, `0·a`, `1·a`, `a + 0`, `a − a`, `−(−a)`,
+//! and a canonical operand order for commutative operators. Nothing downstream ever
+//! sees a trivial node.
+
+use std::collections::HashMap;
+
+/// Index of a node in a [`Graph`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Id(pub u32);
+
+impl Id {
+    /// The node's position in the arena.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// A leaf that is bound at run time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Var {
+    /// State number `i`: `x[i]`.
+    State(usize),
+    /// Input number `i`: `u[i]`.
+    Input(usize),
+    /// Parameter number `i`: a runtime constant, never differentiated.
+    Param(usize),
+}
+
+/// Functions of one argument.
+#[allow(missing_docs)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Unary {
+    Neg,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Exp,
+    Ln,
+    Sqrt,
+    Abs,
+    Signum,
+}
+
+/// Functions of two arguments.
+#[allow(missing_docs)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Binary {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    /// `a.powf(b)`.
+    Powf,
+    /// `y.atan2(x)`: first operand is y.
+    Atan2,
+    /// `a.hypot(b)`.
+    Hypot,
+}
+
+/// Comparison in an `if` condition (and in `min`/`max`).
+#[allow(missing_docs)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Cmp {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+impl Cmp {
+    /// Evaluates the comparison.
+    pub fn holds(self, a: f64, b: f64) -> bool {
+        match self {
+            Cmp::Lt => a < b,
+            Cmp::Le => a <= b,
+            Cmp::Gt => a > b,
+            Cmp::Ge => a >= b,
+        }
+    }
+}
+
+/// One node of the arena.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// A constant, stored as its bit pattern so that the node is hashable. Always finite,
+    /// and `-0.0` is stored as `0.0`.
+    Const(u64),
+    /// A runtime leaf.
+    Var(Var),
+    /// `op(a)`.
+    Unary(Unary, Id),
+    /// `op(a, b)`.
+    Binary(Binary, Id, Id),
+    /// `a.powi(n)`.
+    Powi(Id, i32),
+    /// `if lhs cmp rhs { then } else { otherwise }`.
+    Select {
+        /// The comparison.
+        cmp: Cmp,
+        /// Left side of the comparison.
+        lhs: Id,
+        /// Right side of the comparison.
+        rhs: Id,
+        /// Value when the comparison holds.
+        then: Id,
+        /// Value otherwise.
+        otherwise: Id,
+    },
+}
+
+impl Node {
+    /// The node's children, in order.
+    pub fn children(&self) -> Vec<Id> {
+        match *self {
+            Node::Const(_) | Node::Var(_) => vec![],
+            Node::Unary(_, a) | Node::Powi(a, _) => vec![a],
+            Node::Binary(_, a, b) => vec![a, b],
+            Node::Select {
+                lhs,
+                rhs,
+                then,
+                otherwise,
+                ..
+            } => vec![lhs, rhs, then, otherwise],
+        }
+    }
+}
+
+/// Which runtime leaves a node depends on, as bit sets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Deps {
+    /// Bit `i` set: depends on state `i`.
+    pub states: u128,
+    /// Bit `i` set: depends on input `i`.
+    pub inputs: u128,
+    /// Bit `i` set: depends on parameter `i`.
+    pub params: u128,
+}
+
+impl Deps {
+    fn union(self, other: Deps) -> Deps {
+        Deps {
+            states: self.states | other.states,
+            inputs: self.inputs | other.inputs,
+            params: self.params | other.params,
+        }
+    }
+}
+
+/// The largest number of states, inputs or parameters a plant may declare (the width of
+/// the dependency bit sets).
+pub const MAX_VARS: usize = 128;
+
+/// The arena of expression nodes.
+#[derive(Clone, Debug, Default)]
+pub struct Graph {
+    nodes: Vec<Node>,
+    deps: Vec<Deps>,
+    index: HashMap<Node, Id>,
+}
+
+fn fold_unary(op: Unary, a: f64) -> f64 {
+    match op {
+        Unary::Neg => -a,
+        Unary::Sin => a.sin(),
+        Unary::Cos => a.cos(),
+        Unary::Tan => a.tan(),
+        Unary::Asin => a.asin(),
+        Unary::Acos => a.acos(),
+        Unary::Atan => a.atan(),
+        Unary::Sinh => a.sinh(),
+        Unary::Cosh => a.cosh(),
+        Unary::Tanh => a.tanh(),
+        Unary::Exp => a.exp(),
+        Unary::Ln => a.ln(),
+        Unary::Sqrt => a.sqrt(),
+        Unary::Abs => a.abs(),
+        Unary::Signum => a.signum(),
+    }
+}
+
+fn fold_binary(op: Binary, a: f64, b: f64) -> f64 {
+    match op {
+        Binary::Add => a + b,
+        Binary::Sub => a - b,
+        Binary::Mul => a * b,
+        Binary::Div => a / b,
+        Binary::Powf => a.powf(b),
+        Binary::Atan2 => a.atan2(b),
+        Binary::Hypot => a.hypot(b),
+    }
+}
+
+impl Graph {
+    /// An empty graph.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of nodes in the arena.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the arena is empty.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The node stored at `id`.
+    pub fn node(&self, id: Id) -> Node {
+        self.nodes[id.index()]
+    }
+
+    /// The runtime leaves `id` depends on.
+    pub fn deps(&self, id: Id) -> Deps {
+        self.deps[id.index()]
+    }
+
+    /// The value of `id` if it is a constant.
+    pub fn as_const(&self, id: Id) -> Option<f64> {
+        match self.node(id) {
+            Node::Const(bits) => Some(f64::from_bits(bits)),
+            _ => None,
+        }
+    }
+
+    fn is_const(&self, id: Id, value: f64) -> bool {
+        self.as_const(id) == Some(value)
+    }
+
+    fn intern(&mut self, node: Node) -> Id {
+        if let Some(&id) = self.index.get(&node) {
+            return id;
+        }
+        let deps = match node {
+            Node::Const(_) => Deps::default(),
+            Node::Var(Var::State(i)) => Deps {
+                states: 1 << i,
+                ..Deps::default()
+            },
+            Node::Var(Var::Input(i)) => Deps {
+                inputs: 1 << i,
+                ..Deps::default()
+            },
+            Node::Var(Var::Param(i)) => Deps {
+                params: 1 << i,
+                ..Deps::default()
+            },
+            other => other
+                .children()
+                .into_iter()
+                .fold(Deps::default(), |acc, c| acc.union(self.deps(c))),
+        };
+        let id = Id(self.nodes.len() as u32);
+        self.nodes.push(node);
+        self.deps.push(deps);
+        self.index.insert(node, id);
+        id
+    }
+
+    /// A constant. Non-finite values are refused by the callers (the lowering rejects
+    /// them with an error); here they are stored as NaN-free as given.
+    pub fn constant(&mut self, value: f64) -> Id {
+        let value = if value == 0.0 { 0.0 } else { value };
+        self.intern(Node::Const(value.to_bits()))
+    }
+
+    /// A runtime leaf. Indices must be below [`MAX_VARS`].
+    pub fn var(&mut self, var: Var) -> Id {
+        self.intern(Node::Var(var))
+    }
+
+    /// `op(a)`, simplified.
+    pub fn unary(&mut self, op: Unary, a: Id) -> Id {
+        if let Some(v) = self.as_const(a) {
+            let r = fold_unary(op, v);
+            if r.is_finite() {
+                return self.constant(r);
+            }
+        }
+        match (op, self.node(a)) {
+            (Unary::Neg, Node::Unary(Unary::Neg, inner)) => return inner,
+            (Unary::Neg, Node::Binary(Binary::Sub, p, q)) => return self.sub(q, p),
+            (Unary::Abs, Node::Unary(Unary::Abs, _)) => return a,
+            (Unary::Abs, Node::Unary(Unary::Neg, inner)) => return self.unary(Unary::Abs, inner),
+            _ => {}
+        }
+        self.intern(Node::Unary(op, a))
+    }
+
+    /// `-a`.
+    pub fn neg(&mut self, a: Id) -> Id {
+        self.unary(Unary::Neg, a)
+    }
+
+    /// `a + b`, simplified.
+    pub fn add(&mut self, a: Id, b: Id) -> Id {
+        if self.is_const(a, 0.0) {
+            return b;
+        }
+        if self.is_const(b, 0.0) {
+            return a;
+        }
+        if let Node::Unary(Unary::Neg, nb) = self.node(b) {
+            return self.sub(a, nb);
+        }
+        if let Node::Unary(Unary::Neg, na) = self.node(a) {
+            return self.sub(b, na);
+        }
+        self.binary(Binary::Add, a, b)
+    }
+
+    /// `a - b`, simplified.
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        if a == b {
+            return self.constant(0.0);
+        }
+        if self.is_const(b, 0.0) {
+            return a;
+        }
+        if self.is_const(a, 0.0) {
+            return self.neg(b);
+        }
+        if let Node::Unary(Unary::Neg, nb) = self.node(b) {
+            return self.add(a, nb);
+        }
+        self.binary(Binary::Sub, a, b)
+    }
+
+    /// `a * b`, simplified.
+    pub fn mul(&mut self, a: Id, b: Id) -> Id {
+        if self.is_const(a, 0.0) || self.is_const(b, 0.0) {
+            return self.constant(0.0);
+        }
+        if self.is_const(a, 1.0) {
+            return b;
+        }
+        if self.is_const(b, 1.0) {
+            return a;
+        }
+        if self.is_const(a, -1.0) {
+            return self.neg(b);
+        }
+        if self.is_const(b, -1.0) {
+            return self.neg(a);
+        }
+        match (self.node(a), self.node(b)) {
+            (Node::Unary(Unary::Neg, na), Node::Unary(Unary::Neg, nb)) => self.mul(na, nb),
+            (Node::Unary(Unary::Neg, na), _) => {
+                let p = self.mul(na, b);
+                self.neg(p)
+            }
+            (_, Node::Unary(Unary::Neg, nb)) => {
+                let p = self.mul(a, nb);
+                self.neg(p)
+            }
+            _ => self.binary(Binary::Mul, a, b),
+        }
+    }
+
+    /// `a / b`, simplified.
+    pub fn div(&mut self, a: Id, b: Id) -> Id {
+        if self.is_const(b, 1.0) {
+            return a;
+        }
+        if self.is_const(b, -1.0) {
+            return self.neg(a);
+        }
+        if self.is_const(a, 0.0) && !self.is_const(b, 0.0) {
+            return self.constant(0.0);
+        }
+        self.binary(Binary::Div, a, b)
+    }
+
+    /// `a.powi(n)`, simplified.
+    pub fn powi(&mut self, a: Id, n: i32) -> Id {
+        match n {
+            0 => return self.constant(1.0),
+            1 => return a,
+            -1 => {
+                let one = self.constant(1.0);
+                return self.div(one, a);
+            }
+            _ => {}
+        }
+        if let Some(v) = self.as_const(a) {
+            let r = v.powi(n);
+            if r.is_finite() {
+                return self.constant(r);
+            }
+        }
+        if let Node::Powi(inner, m) = self.node(a) {
+            if let Some(nm) = n.checked_mul(m) {
+                return self.powi(inner, nm);
+            }
+        }
+        self.intern(Node::Powi(a, n))
+    }
+
+    /// `op(a, b)` for any binary operator, simplified.
+    pub fn binary(&mut self, op: Binary, a: Id, b: Id) -> Id {
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b)) {
+            let r = fold_binary(op, x, y);
+            if r.is_finite() {
+                return self.constant(r);
+            }
+        }
+        // `a + b` and `b + a` are one node: the first spelling seen is kept, so that
+        // the emitted code reads in the user's order.
+        if matches!(op, Binary::Add | Binary::Mul | Binary::Hypot) {
+            if let Some(&id) = self.index.get(&Node::Binary(op, b, a)) {
+                return id;
+            }
+        }
+        match op {
+            Binary::Add if self.is_const(a, 0.0) => return b,
+            Binary::Mul if self.is_const(a, 1.0) => return b,
+            Binary::Powf => {
+                if let Some(e) = self.as_const(b) {
+                    if e == e.trunc() && e.abs() <= 64.0 {
+                        return self.powi(a, e as i32);
+                    }
+                }
+            }
+            _ => {}
+        }
+        self.intern(Node::Binary(op, a, b))
+    }
+
+    /// `if lhs cmp rhs { then } else { otherwise }`, simplified.
+    pub fn select(&mut self, cmp: Cmp, lhs: Id, rhs: Id, then: Id, otherwise: Id) -> Id {
+        if then == otherwise {
+            return then;
+        }
+        if let (Some(a), Some(b)) = (self.as_const(lhs), self.as_const(rhs)) {
+            return if cmp.holds(a, b) { then } else { otherwise };
+        }
+        self.intern(Node::Select {
+            cmp,
+            lhs,
+            rhs,
+            then,
+            otherwise,
+        })
+    }
+
+    /// Rebuilds `root` with some leaves replaced, through the simplifying constructors.
+    /// `memo` carries replacements between calls on the same substitution.
+    pub fn substitute(
+        &mut self,
+        root: Id,
+        replace: &dyn Fn(Var) -> Option<Id>,
+        memo: &mut HashMap<Id, Id>,
+    ) -> Id {
+        // Iterative post-order so that deep expressions cannot overflow the stack.
+        let mut stack = vec![(root, false)];
+        while let Some((id, expanded)) = stack.pop() {
+            if memo.contains_key(&id) {
+                continue;
+            }
+            let node = self.node(id);
+            if !expanded {
+                stack.push((id, true));
+                for c in node.children() {
+                    if !memo.contains_key(&c) {
+                        stack.push((c, false));
+                    }
+                }
+                continue;
+            }
+            let m = |c: Id| memo[&c];
+            let new = match node {
+                Node::Const(_) => id,
+                Node::Var(v) => replace(v).unwrap_or(id),
+                Node::Unary(op, a) => {
+                    let a = m(a);
+                    self.unary(op, a)
+                }
+                Node::Binary(op, a, b) => {
+                    let (a, b) = (m(a), m(b));
+                    self.build_binary(op, a, b)
+                }
+                Node::Powi(a, n) => {
+                    let a = m(a);
+                    self.powi(a, n)
+                }
+                Node::Select {
+                    cmp,
+                    lhs,
+                    rhs,
+                    then,
+                    otherwise,
+                } => {
+                    let (l, r, t, o) = (m(lhs), m(rhs), m(then), m(otherwise));
+                    self.select(cmp, l, r, t, o)
+                }
+            };
+            memo.insert(id, new);
+        }
+        memo[&root]
+    }
+
+    /// `op(a, b)` through the operator's own simplifying constructor.
+    pub fn build_binary(&mut self, op: Binary, a: Id, b: Id) -> Id {
+        match op {
+            Binary::Add => self.add(a, b),
+            Binary::Sub => self.sub(a, b),
+            Binary::Mul => self.mul(a, b),
+            Binary::Div => self.div(a, b),
+            _ => self.binary(op, a, b),
+        }
+    }
+
+    /// All nodes reachable from `roots`, in ascending (topological) order.
+    pub fn cone(&self, roots: &[Id]) -> Vec<Id> {
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack: Vec<Id> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if seen[id.index()] {
+                continue;
+            }
+            seen[id.index()] = true;
+            stack.extend(self.node(id).children());
+        }
+        seen.iter()
+            .enumerate()
+            .filter(|(_, s)| **s)
+            .map(|(i, _)| Id(i as u32))
+            .collect()
+    }
+
+    /// Evaluates `roots` numerically, binding leaves with `env`. Used by the tests as
+    /// the reference meaning of the IR, and at compile time to fold constant settings.
+    pub fn eval(&self, roots: &[Id], env: &dyn Fn(Var) -> f64) -> Vec<f64> {
+        let cone = self.cone(roots);
+        let mut value: HashMap<Id, f64> = HashMap::with_capacity(cone.len());
+        for &id in &cone {
+            let v = match self.node(id) {
+                Node::Const(bits) => f64::from_bits(bits),
+                Node::Var(var) => env(var),
+                Node::Unary(op, a) => fold_unary(op, value[&a]),
+                Node::Binary(op, a, b) => fold_binary(op, value[&a], value[&b]),
+                Node::Powi(a, n) => value[&a].powi(n),
+                Node::Select {
+                    cmp,
+                    lhs,
+                    rhs,
+                    then,
+                    otherwise,
+                } => {
+                    if cmp.holds(value[&lhs], value[&rhs]) {
+                        value[&then]
+                    } else {
+                        value[&otherwise]
+                    }
+                }
+            };
+            value.insert(id, v);
+        }
+        roots.iter().map(|r| value[r]).collect()
+    }
+
+    /// Number of arithmetic operations (every node that is neither a constant nor a
+    /// leaf) needed to evaluate `roots` once with full sharing.
+    pub fn op_count(&self, roots: &[Id]) -> usize {
+        self.cone(roots)
+            .into_iter()
+            .filter(|&id| !matches!(self.node(id), Node::Const(_) | Node::Var(_)))
+            .count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identities_simplify_at_construction() {
+        let mut g = Graph::new();
+        let x = g.var(Var::State(0));
+        let zero = g.constant(0.0);
+        let one = g.constant(1.0);
+        assert_eq!(g.add(x, zero), x);
+        assert_eq!(g.mul(one, x), x);
+        assert_eq!(g.mul(x, zero), zero);
+        assert_eq!(g.sub(x, x), zero);
+        let n = g.neg(x);
+        assert_eq!(g.neg(n), x);
+        let two = g.constant(2.0);
+        let three = g.constant(3.0);
+        assert_eq!(g.as_const(g.clone().mul(two, three)), Some(6.0));
+    }
+
+    #[test]
+    fn equal_subexpressions_share_one_node() {
+        let mut g = Graph::new();
+        let x = g.var(Var::State(0));
+        let y = g.var(Var::State(1));
+        let a = g.add(x, y);
+        let b = g.add(y, x);
+        assert_eq!(a, b);
+        let s1 = g.unary(Unary::Sin, a);
+        let s2 = g.unary(Unary::Sin, b);
+        assert_eq!(s1, s2);
+    }
+
+    #[test]
+    fn non_finite_constants_are_not_folded() {
+        let mut g = Graph::new();
+        let zero = g.constant(0.0);
+        let l = g.unary(Unary::Ln, zero);
+        assert!(g.as_const(l).is_none());
+    }
+
+    #[test]
+    fn dependencies_propagate() {
+        let mut g = Graph::new();
+        let x = g.var(Var::State(3));
+        let u = g.var(Var::Input(1));
+        let p = g.mul(x, u);
+        assert_eq!(g.deps(p).states, 1 << 3);
+        assert_eq!(g.deps(p).inputs, 1 << 1);
+    }
+}

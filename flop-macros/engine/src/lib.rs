@@ -1,0 +1,72 @@
+//! The engine of the `plant!` macro, as plain library code.
+//!
+//! The pipeline, one module per stage:
+//!
+//! 1. [`ast`]: parse the DSL tokens into a model of the input;
+//! 2. [`lower`]: resolve names, check declarations, build the expression [`graph`];
+//! 3. [`derive`]: the control-affine split and every Jacobian, by forward-mode
+//!    differentiation ([`diff`]) on the graph, with simplification and sharing of
+//!    equal subexpressions built into the graph's constructors;
+//! 4. [`emit`]: straight-line Rust for each generated function.
+//!
+//! [`expand`] runs the whole pipeline and never panics: every problem becomes a
+//! `compile_error!` pointing at the user's tokens, next to a stub of the generated
+//! types. The proc-macro crate `flop-macros` only forwards its input here.
+
+// `!(v > 0.0)` is the deliberate spelling of "not a number greater than zero": it
+// rejects NaN too, which `v <= 0.0` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod ast;
+pub mod derive;
+pub mod diff;
+pub mod emit;
+pub mod graph;
+pub mod lower;
+
+use proc_macro2::TokenStream;
+
+pub use derive::Derived;
+pub use lower::Model;
+
+/// A plant that went through the whole pipeline without errors.
+pub struct Analysis {
+    /// The lowered plant.
+    pub model: Model,
+    /// Its derived expressions.
+    pub derived: Derived,
+}
+
+/// Why [`analyse`] failed: every error found, and the model when lowering got that
+/// far (the stub is made from it).
+pub type Failure = (Vec<syn::Error>, Option<Box<Model>>);
+
+/// Parses, lowers and differentiates a plant. On failure, returns every error found,
+/// and the model when it got that far (for the stub).
+pub fn analyse(input: TokenStream) -> Result<Analysis, Failure> {
+    let def: ast::PlantDef = syn::parse2(input).map_err(|e| (vec![e], None))?;
+    let mut errors = Vec::new();
+    let Some(mut model) = lower::lower(def, &mut errors) else {
+        return Err((errors, None));
+    };
+    if !errors.is_empty() {
+        return Err((errors, Some(Box::new(model))));
+    }
+    let derived = derive::derive(&mut model, &mut errors);
+    if !errors.is_empty() {
+        return Err((errors, Some(Box::new(model))));
+    }
+    Ok(Analysis { model, derived })
+}
+
+/// Expands a `plant!` invocation: the generated items, or the errors and a stub.
+pub fn expand(input: TokenStream) -> TokenStream {
+    match analyse(input) {
+        Ok(a) => emit::emit(&a.model, &a.derived),
+        Err((errors, model)) => {
+            let errors = errors.iter().map(syn::Error::to_compile_error);
+            let stub = model.as_deref().map(emit::stub);
+            quote::quote! { #(#errors)* #stub }
+        }
+    }
+}

@@ -1,0 +1,75 @@
+//! Typed errors of the controllers and the simulator.
+
+use thiserror::Error;
+
+/// Why a FLOP controller cannot be built or cannot compute an input.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum FlopError {
+    /// Δτ must be a finite number > 0 (G = −I/Δτ).
+    #[error("invalid tuning: dtau must be finite and > 0, got {0}")]
+    InvalidDtau(f64),
+    /// A weight matrix is not symmetric.
+    #[error("invalid tuning: {matrix} must be symmetric (largest asymmetry {asymmetry:e})")]
+    NotSymmetric {
+        /// Which matrix.
+        matrix: &'static str,
+        /// max |M_ij − M_ji|.
+        asymmetry: f64,
+    },
+    /// R must be positive definite.
+    #[error("invalid tuning: R must be positive definite (its Cholesky factorisation fails)")]
+    NotPositiveDefinite,
+    /// Q or S must be positive semi-definite.
+    #[error("invalid tuning: {matrix} must be positive semi-definite (smallest eigenvalue {min_eigenvalue:e})")]
+    NotPositiveSemiDefinite {
+        /// Which matrix.
+        matrix: &'static str,
+        /// Its smallest eigenvalue.
+        min_eigenvalue: f64,
+    },
+    /// A cost setting holds NaN or an infinity.
+    #[error("invalid tuning: {what} holds a non-finite value")]
+    NonFiniteSetting {
+        /// Which setting.
+        what: &'static str,
+    },
+    /// The cost uses a term this law does not implement.
+    #[error("the {law} does not handle {term}; {hint}")]
+    UnsupportedCost {
+        /// The law.
+        law: &'static str,
+        /// The term it cannot handle.
+        term: &'static str,
+        /// What to do instead.
+        hint: &'static str,
+    },
+    /// No input holds the target as an equilibrium: φ(x_T) + C is not in the range of
+    /// B = h(x_T).
+    #[error(
+        "the target is not an equilibrium for any input: |(I − B B⁺)(φ(x_T) + C)| = {residual:e}"
+    )]
+    TargetNotEquilibrium {
+        /// The part of φ(x_T) + C that no input can cancel.
+        residual: f64,
+    },
+    /// The plant's target evaluation produced NaN or an infinity.
+    #[error("the plant is not finite at the target state")]
+    NonFiniteTarget,
+    /// A state component is NaN or infinite.
+    #[error("state component {index} is not finite ({value})")]
+    NonFiniteState {
+        /// Which component.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Φ(x)ᵀ + G is singular (or numerically so) at this state.
+    #[error("the system matrix Φ(x)ᵀ + G is singular at this state (pivot ratio {pivot_ratio:e}); change dtau or G")]
+    SingularSystem {
+        /// Smallest over largest |pivot| of its LU factorisation.
+        pivot_ratio: f64,
+    },
+    /// The law produced NaN or an infinity (for example from an overflowing plant).
+    #[error("the control law produced a non-finite input")]
+    NonFiniteOutput,
+}

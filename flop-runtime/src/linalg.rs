@@ -1,0 +1,125 @@
+//! Small dense linear algebra on fixed-size matrices.
+//!
+//! nalgebra's decompositions on `SMatrix<f64, N, N>` require `typenum` bounds
+//! (`Const<N>: ToTypenum`, `DimMin`, `DimSub`) that cannot be named in code generic over
+//! `const N: usize` without leaking them into every user's signature. So:
+//! - the hot-path solve is written here, on the stack (Gaussian elimination with
+//!   partial pivoting, unrolled by the compiler for each N);
+//! - set-up work (eigenvalues, Cholesky, pseudo-inverse), done once per controller,
+//!   goes through nalgebra's dynamically sized matrices, whose decompositions carry no
+//!   such bounds.
+
+use nalgebra::{DMatrix, SMatrix, SVector};
+
+/// Solves `a · y = b` by Gaussian elimination with partial pivoting. Returns the solution
+/// and the ratio of the smallest to the largest |pivot| (0 when `a` is exactly
+/// singular), a cheap indicator of near-singularity.
+pub fn solve<const N: usize>(
+    mut a: SMatrix<f64, N, N>,
+    mut b: SVector<f64, N>,
+) -> (SVector<f64, N>, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = 0.0f64;
+    for k in 0..N {
+        // Pivot: the largest |a_ik| at or below the diagonal.
+        let mut p = k;
+        for i in k + 1..N {
+            if a[(i, k)].abs() > a[(p, k)].abs() {
+                p = i;
+            }
+        }
+        if p != k {
+            a.swap_rows(k, p);
+            b.swap_rows(k, p);
+        }
+        let pivot = a[(k, k)];
+        lo = lo.min(pivot.abs());
+        hi = hi.max(pivot.abs());
+        if pivot == 0.0 || !pivot.is_finite() {
+            return (SVector::repeat(f64::NAN), 0.0);
+        }
+        for i in k + 1..N {
+            let factor = a[(i, k)] / pivot;
+            if factor != 0.0 {
+                for j in k + 1..N {
+                    a[(i, j)] -= factor * a[(k, j)];
+                }
+                b[i] -= factor * b[k];
+            }
+        }
+    }
+    for k in (0..N).rev() {
+        let mut s = b[k];
+        for j in k + 1..N {
+            s -= a[(k, j)] * b[j];
+        }
+        b[k] = s / a[(k, k)];
+    }
+    let ratio = if hi > 0.0 { lo / hi } else { 0.0 };
+    (b, ratio)
+}
+
+fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> DMatrix<f64> {
+    DMatrix::from_fn(R, C, |i, j| m[(i, j)])
+}
+
+fn fixed<const R: usize, const C: usize>(m: &DMatrix<f64>) -> SMatrix<f64, R, C> {
+    SMatrix::from_fn(|i, j| m[(i, j)])
+}
+
+/// The smallest eigenvalue of a symmetric matrix.
+pub fn min_symmetric_eigenvalue<const K: usize>(m: &SMatrix<f64, K, K>) -> f64 {
+    dynamic(m)
+        .symmetric_eigenvalues()
+        .iter()
+        .fold(f64::INFINITY, |a, &v| a.min(v))
+}
+
+/// The inverse of a symmetric positive definite matrix, by Cholesky; `None` if it is
+/// not positive definite.
+pub fn spd_inverse<const K: usize>(m: &SMatrix<f64, K, K>) -> Option<SMatrix<f64, K, K>> {
+    dynamic(m).cholesky().map(|c| fixed(&c.inverse()))
+}
+
+/// The Moore–Penrose pseudo-inverse by SVD, with singular values below
+/// `rel_tol · σ_max` treated as zero.
+pub fn pseudo_inverse<const R: usize, const C: usize>(
+    m: &SMatrix<f64, R, C>,
+    rel_tol: f64,
+) -> Option<SMatrix<f64, C, R>> {
+    let d = dynamic(m);
+    let svd = d.svd(true, true);
+    let max = svd.singular_values.iter().fold(0.0f64, |a, &v| a.max(v));
+    let p = svd
+        .pseudo_inverse(rel_tol * max.max(f64::MIN_POSITIVE))
+        .ok()?;
+    Some(fixed(&p))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solve_matches_a_known_system() {
+        let a = SMatrix::<f64, 3, 3>::new(0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0);
+        let y = SVector::<f64, 3>::new(1.0, -2.0, 0.5);
+        let (sol, ratio) = solve(a, a * y);
+        assert!((sol - y).amax() < 1e-14);
+        assert!(ratio > 0.1);
+    }
+
+    #[test]
+    fn solve_reports_singular_matrices() {
+        let a = SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 4.0);
+        let (_, ratio) = solve(a, SVector::<f64, 2>::new(1.0, 1.0));
+        assert!(ratio < 1e-15);
+    }
+
+    #[test]
+    fn pseudo_inverse_of_a_column() {
+        let b = SMatrix::<f64, 3, 1>::new(1.0, 2.0, 2.0);
+        let p = pseudo_inverse(&b, 1e-12).unwrap();
+        assert!(((p * b)[(0, 0)] - 1.0).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,78 @@
+//! The interface between a generated plant and the controllers that run it.
+
+use nalgebra::{SMatrix, SVector};
+
+/// The cost settings of a plant, for E = ½(x−x_T)ᵀQ(x−x_T) + ½ẋᵀSẋ +
+/// ½(u−u_T)ᵀR(u−u_T) + g(x) + g(u), and the FLOP horizon Δτ (G = −I/Δτ). The `plant!` macro provides the
+/// defaults declared in the DSL; every entry may be changed at run time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostSpec<const N: usize, const M: usize> {
+    /// The target state x_T.
+    pub target: SVector<f64, N>,
+    /// The state weight Q (symmetric, positive semi-definite).
+    pub q: SMatrix<f64, N, N>,
+    /// The state-derivative weight S of the S-weighted law (thesis eq 94-97).
+    pub s: SMatrix<f64, N, N>,
+    /// The input weight R (symmetric, positive definite).
+    pub r: SMatrix<f64, M, M>,
+    /// The FLOP horizon Δτ > 0.
+    pub dtau: f64,
+}
+
+/// φ(x), Φ(x) = ∂φ/∂x, h(x) and γ(x) = ∂g/∂x from one evaluation that shares every
+/// temporary: the controller's hot path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FusedEval<const N: usize, const M: usize> {
+    /// The drift φ(x).
+    pub drift: SVector<f64, N>,
+    /// Φ(x) = ∂φ/∂x, with `phi_jacobian[(i, k)]` = ∂φ_i/∂x_k.
+    pub phi_jacobian: SMatrix<f64, N, N>,
+    /// The input matrix h(x) = ∂f/∂u.
+    pub input_matrix: SMatrix<f64, N, M>,
+    /// γ(x) = ∂g/∂x, the gradient of the penalty.
+    pub penalty_gradient: SVector<f64, N>,
+}
+
+/// A plant ẋ = f(x, u) = φ(x) + h(x)·u + C with N states and M inputs, as generated
+/// by [`plant!`](crate::plant). Every method is straight-line code without allocation.
+pub trait Plant<const N: usize, const M: usize> {
+    /// The plant's name, as declared.
+    const NAME: &'static str;
+    /// The states' names, in order.
+    const STATE_NAMES: [&'static str; N];
+    /// The inputs' names, in order.
+    const INPUT_NAMES: [&'static str; M];
+    /// Whether the plant declares an input penalty g(u) (thesis eq 108-110).
+    const HAS_INPUT_PENALTY: bool;
+
+    /// The cost settings declared in the DSL.
+    fn default_cost() -> CostSpec<N, M>;
+    /// f(x, u).
+    fn dynamics(&self, state: &SVector<f64, N>, input: &SVector<f64, M>) -> SVector<f64, N>;
+    /// The drift φ(x).
+    fn drift(&self, state: &SVector<f64, N>) -> SVector<f64, N>;
+    /// The input matrix h(x) = ∂f/∂u.
+    fn input_matrix(&self, state: &SVector<f64, N>) -> SMatrix<f64, N, M>;
+    /// The constant offset C: the summands of f(x, 0) that depend on no state.
+    fn offset(&self) -> SVector<f64, N>;
+    /// Φ(x) = ∂φ/∂x.
+    fn drift_jacobian(&self, state: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    /// ∂(h(x)·u)/∂x at (x, u): the 𝒜 of thesis eq 93 when taken at (x_T, u_T).
+    fn input_jacobian(
+        &self,
+        state: &SVector<f64, N>,
+        input: &SVector<f64, M>,
+    ) -> SMatrix<f64, N, N>;
+    /// The penalty g(x).
+    fn penalty(&self, state: &SVector<f64, N>) -> f64;
+    /// γ(x) = ∂g/∂x.
+    fn penalty_gradient(&self, state: &SVector<f64, N>) -> SVector<f64, N>;
+    /// The input penalty g(u).
+    fn input_penalty(&self, input: &SVector<f64, M>) -> f64;
+    /// ∂g(u)/∂u.
+    fn input_penalty_gradient(&self, input: &SVector<f64, M>) -> SVector<f64, M>;
+    /// ∂²g(u)/∂u².
+    fn input_penalty_hessian(&self, input: &SVector<f64, M>) -> SMatrix<f64, M, M>;
+    /// φ, Φ, h and γ in one evaluation.
+    fn fused(&self, state: &SVector<f64, N>) -> FusedEval<N, M>;
+}

@@ -1,0 +1,5 @@
+//! The plants and scenarios of the FLOP thesis, each a `plant!` invocation, and the
+//! scenarios the command-line programs run.
+
+pub mod cartpole;
+pub mod scalar;
