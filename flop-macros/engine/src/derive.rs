@@ -6,8 +6,6 @@
 
 use std::collections::HashMap;
 
-use proc_macro2::Span;
-
 use crate::diff::tangents;
 use crate::graph::{Binary, Graph, Id, Node, Unary, Var};
 use crate::lower::Model;
@@ -62,7 +60,7 @@ fn resum(g: &mut Graph, terms: &[(bool, Id)]) -> Id {
 
 /// Finds the smallest subterm of `root` that is not affine in input `j`, and where it
 /// came from in the source.
-fn nonaffine_term(model: &mut Model, root: Id, j: usize) -> Option<Span> {
+fn nonaffine_term(model: &mut Model, root: Id, j: usize) -> Option<proc_macro2::TokenStream> {
     let cone = model.graph.cone(&[root]);
     let d = tangents(&mut model.graph, &cone, &[Var::Input(j)]);
     let bad: HashMap<Id, bool> = cone
@@ -81,14 +79,14 @@ fn nonaffine_term(model: &mut Model, root: Id, j: usize) -> Option<Span> {
     // that came from the source.
     for start in minimal {
         if let Some(s) = model.spans.get(&start) {
-            return Some(*s);
+            return Some(s.clone());
         }
         if let Some(s) = cone
             .iter()
             .filter(|&&p| bad[&p] && p > start && model.graph.cone(&[p]).contains(&start))
             .find_map(|p| model.spans.get(p))
         {
-            return Some(*s);
+            return Some(s.clone());
         }
     }
     None
@@ -108,10 +106,11 @@ pub fn derive(model: &mut Model, errors: &mut Vec<syn::Error>) -> Derived {
     for (i, row) in h.iter().enumerate() {
         for (j, &hij) in row.iter().enumerate() {
             if model.graph.deps(hij).inputs != 0 {
-                let span = nonaffine_term(model, f[i], j).unwrap_or(model.equation_spans[i]);
+                let term = nonaffine_term(model, f[i], j)
+                    .unwrap_or_else(|| model.equation_spans[i].clone());
                 let (u, s) = (&model.inputs[j], &model.states[i]);
-                errors.push(syn::Error::new(
-                    span,
+                errors.push(syn::Error::new_spanned(
+                    term,
                     format!(
                         "the input `{u}` enters `der({s})` nonlinearly here; FLOP needs plants affine in their \
                          inputs, f = φ(x) + h(x)·u + C. Rewrite the term so that `{u}` appears linearly, or make \

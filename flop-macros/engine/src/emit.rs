@@ -31,64 +31,82 @@ enum Prec {
 /// One function body being emitted.
 struct Body<'a> {
     model: &'a Model,
+    /// The local variable of each declared name: the name itself, or with `_`
+    /// appended when it is one of the generated code's own names.
+    locals: HashMap<Var, String>,
+    /// Names a temporary must not take: the generated code's own, the locals, and the
+    /// user's `let` names.
+    reserved: HashSet<String>,
     names: HashMap<Id, Ident>,
-    taken: HashSet<String>,
+    used: HashSet<String>,
     counter: usize,
 }
 
 impl<'a> Body<'a> {
     fn new(model: &'a Model) -> Self {
-        let mut taken: HashSet<String> = INTERNAL.iter().map(|s| s.to_string()).collect();
-        for name in model
+        let declared: HashSet<String> = model
             .states
             .iter()
             .chain(&model.inputs)
             .chain(model.params.iter().map(|(n, _)| n))
-        {
-            taken.insert(name.to_string());
+            .map(|n| n.to_string())
+            .collect();
+        let vars = (0..model.params.len())
+            .map(Var::Param)
+            .chain((0..model.states.len()).map(Var::State))
+            .chain((0..model.inputs.len()).map(Var::Input));
+        let mut locals = HashMap::new();
+        for v in vars {
+            let raw = match v {
+                Var::State(i) => model.states[i].to_string(),
+                Var::Input(i) => model.inputs[i].to_string(),
+                Var::Param(i) => model.params[i].0.to_string(),
+            };
+            let mut name = raw.clone();
+            while INTERNAL.contains(&name.as_str()) || (name != raw && declared.contains(&name)) {
+                name.push('_');
+            }
+            locals.insert(v, name);
         }
-        taken.extend(model.hints.values().cloned());
+        let mut reserved: HashSet<String> = INTERNAL.iter().map(|s| s.to_string()).collect();
+        reserved.extend(locals.values().cloned());
+        reserved.extend(model.hints.values().cloned());
         Body {
             model,
+            locals,
+            reserved,
             names: HashMap::new(),
-            taken,
+            used: HashSet::new(),
             counter: 0,
         }
     }
 
+    /// A name for a new temporary: the user's hint when it is free, else a numbered one.
     fn fresh(&mut self, hint: Option<&str>) -> Ident {
-        let used: HashSet<String> = self.names.values().map(|n| n.to_string()).collect();
-        if let Some(h) = hint {
-            if !used.contains(h) && !INTERNAL.contains(&h) {
-                return format_ident!("{}", h);
-            }
-            for k in 2.. {
-                let c = format!("{h}_{k}");
-                if !used.contains(&c) && !self.taken.contains(&c) {
-                    return format_ident!("{}", c);
+        let locals: HashSet<&String> = self.locals.values().collect();
+        let free = |c: &str, used: &HashSet<String>| {
+            !used.contains(c) && !INTERNAL.contains(&c) && !locals.contains(&c.to_string())
+        };
+        let chosen = match hint {
+            Some(h) if free(h, &self.used) => h.to_string(),
+            Some(h) => (2..)
+                .map(|k| format!("{h}_{k}"))
+                .find(|c| free(c, &self.used) && !self.reserved.contains(c))
+                .expect("an unbounded search finds a free name"),
+            None => loop {
+                self.counter += 1;
+                let c = format!("t{}", self.counter);
+                if free(&c, &self.used) && !self.reserved.contains(&c) {
+                    break c;
                 }
-            }
-        }
-        loop {
-            self.counter += 1;
-            let c = format!("t{}", self.counter);
-            if !used.contains(&c) && !self.taken.contains(&c) {
-                return format_ident!("{}", c);
-            }
-        }
+            },
+        };
+        self.used.insert(chosen.clone());
+        format_ident!("{}", chosen)
     }
 
     fn var_name(&self, v: Var) -> String {
-        let raw = match v {
-            Var::State(i) => self.model.states[i].to_string(),
-            Var::Input(i) => self.model.inputs[i].to_string(),
-            Var::Param(i) => self.model.params[i].0.to_string(),
-        };
-        if INTERNAL.contains(&raw.as_str()) {
-            format!("{raw}_")
-        } else {
-            raw
-        }
+        self.locals[&v].clone()
     }
 
     /// The `let` statements computing every shared node of `roots`, and one expression

@@ -601,7 +601,8 @@ mod tests {
         assert_eq!(g.neg(n), x);
         let two = g.constant(2.0);
         let three = g.constant(3.0);
-        assert_eq!(g.as_const(g.clone().mul(two, three)), Some(6.0));
+        let six = g.mul(two, three);
+        assert_eq!(g.as_const(six), Some(6.0));
     }
 
     #[test]

@@ -49,9 +49,8 @@ pub fn analyse(input: TokenStream) -> Result<Analysis, Failure> {
     let Some(mut model) = lower::lower(def, &mut errors) else {
         return Err((errors, None));
     };
-    if !errors.is_empty() {
-        return Err((errors, Some(Box::new(model))));
-    }
+    // Derive even after lowering errors (faulty terms were replaced by 0), so that a
+    // non-affine input is reported together with them.
     let derived = derive::derive(&mut model, &mut errors);
     if !errors.is_empty() {
         return Err((errors, Some(Box::new(model))));

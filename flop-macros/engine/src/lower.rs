@@ -8,6 +8,7 @@
 use std::collections::HashMap;
 
 use proc_macro2::Span;
+use quote::ToTokens;
 use syn::spanned::Spanned;
 use syn::{BinOp, Expr, Ident, Lit, UnOp};
 
@@ -35,12 +36,12 @@ pub struct Model {
     pub f: Vec<Id>,
     /// The source text of each `der(..) = ..` equation, in state order.
     pub equations: Vec<String>,
-    /// The span of each `der(..)` statement's right side, in state order.
-    pub equation_spans: Vec<Span>,
+    /// The tokens of each `der(..)` statement's right side, in state order.
+    pub equation_spans: Vec<proc_macro2::TokenStream>,
     /// Names given by the user's `let`s, used to name temporaries.
     pub hints: HashMap<Id, String>,
     /// The first source span each node came from, to point errors at terms.
-    pub spans: HashMap<Id, Span>,
+    pub spans: HashMap<Id, proc_macro2::TokenStream>,
     /// The cost settings.
     pub cost: CostModel,
 }
@@ -91,13 +92,27 @@ enum Context {
     InputPenalty,
 }
 
+/// The largest |n| accepted in `powi(n)`.
+const MAX_POWI: i32 = 1024;
+
+/// Names must be plain identifiers: a raw identifier (`r#type`) would become a Rust
+/// keyword in the generated code.
+fn check_plain(errors: &mut Vec<syn::Error>, name: &Ident) {
+    if name.to_string().starts_with("r#") {
+        errors.push(syn::Error::new(
+            name.span(),
+            "raw identifiers are not supported here; choose a name that is not a Rust keyword",
+        ));
+    }
+}
+
 const FUNCTIONS: &str = "sin cos tan asin acos atan atan2 sinh cosh tanh exp ln sqrt abs powi powf hypot signum min max";
 
 struct Lowerer<'a> {
     graph: Graph,
     errors: &'a mut Vec<syn::Error>,
     scope: HashMap<String, Binding>,
-    spans: HashMap<Id, Span>,
+    spans: HashMap<Id, proc_macro2::TokenStream>,
     hints: HashMap<Id, String>,
     states: Vec<Ident>,
     /// `der(state)` values defined so far.
@@ -195,8 +210,17 @@ impl Lowerer<'_> {
         self.graph.constant(0.0)
     }
 
-    fn noted(&mut self, id: Id, span: Span) -> Id {
-        self.spans.entry(id).or_insert(span);
+    /// An error spanning all of `tokens` (on stable Rust, `syn::Error::new_spanned`
+    /// is the way to cover more than the first token).
+    fn error_at<T: quote::ToTokens>(&mut self, tokens: &T, message: impl std::fmt::Display) -> Id {
+        self.errors.push(syn::Error::new_spanned(tokens, message));
+        self.graph.constant(0.0)
+    }
+
+    fn noted(&mut self, id: Id, source: &Expr) -> Id {
+        self.spans
+            .entry(id)
+            .or_insert_with(|| source.to_token_stream());
         id
     }
 
@@ -252,13 +276,12 @@ impl Lowerer<'_> {
             }
             _ => {}
         }
-        let id = match binding {
+        match binding {
             Binding::State(i) => self.graph.var(Var::State(i)),
             Binding::Input(i) => self.graph.var(Var::Input(i)),
             Binding::Param(i) => self.graph.var(Var::Param(i)),
             Binding::Let(id) => id,
-        };
-        self.noted(id, span)
+        }
     }
 
     fn literal(&mut self, lit: &Lit) -> Id {
@@ -292,7 +315,7 @@ impl Lowerer<'_> {
             Expr::Group(g) => self.expr(&g.expr),
             Expr::Path(p) => match p.path.get_ident() {
                 Some(ident) if p.qself.is_none() => self.lookup(ident),
-                _ => self.error(e.span(), "expected a name declared in `params`, `state`, `input` or a `let`"),
+                _ => self.error_at(&e, "expected a name declared in `params`, `state`, `input` or a `let`"),
             },
             Expr::Unary(u) => match u.op {
                 UnOp::Neg(_) => {
@@ -304,19 +327,19 @@ impl Lowerer<'_> {
             Expr::Binary(b) => self.binary(b),
             Expr::MethodCall(m) => {
                 if m.turbofish.is_some() {
-                    return self.error(m.turbofish.span(), "type arguments are not supported here");
+                    return self.error_at(&m.turbofish, "type arguments are not supported here");
                 }
                 let mut args: Vec<&Expr> = vec![&m.receiver];
                 args.extend(m.args.iter());
-                self.call(&m.method, &args, e.span())
+                self.call(&m.method, &args, e)
             }
             Expr::Call(c) => {
                 let Expr::Path(p) = &*c.func else {
-                    return self.error(c.func.span(), "expected a function name");
+                    return self.error_at(&c.func, "expected a function name");
                 };
                 let Some(ident) = p.path.get_ident() else {
-                    return self.error(
-                        c.func.span(),
+                    return self.error_at(
+                        &c.func,
                         format!("expected a plain function name; supported functions: {FUNCTIONS}"),
                     );
                 };
@@ -324,20 +347,20 @@ impl Lowerer<'_> {
                     return self.der_reference(c);
                 }
                 let args: Vec<&Expr> = c.args.iter().collect();
-                self.call(ident, &args, e.span())
+                self.call(ident, &args, e)
             }
             Expr::If(i) => self.conditional(i),
             Expr::Block(b) if b.block.stmts.len() == 1 => match &b.block.stmts[0] {
                 syn::Stmt::Expr(inner, None) => self.expr(inner),
-                _ => self.error(e.span(), "a block must hold one expression"),
+                _ => self.error_at(&e, "a block must hold one expression"),
             },
-            _ => self.error(
-                e.span(),
+            _ => self.error_at(
+                &e,
                 "unsupported expression; use numbers, names, `+ - * /`, unary minus, the functions \
                  (`sin cos .. powi`) and `if a < b { .. } else { .. }`",
             ),
         };
-        self.noted(id, e.span())
+        self.noted(id, e)
     }
 
     fn binary(&mut self, b: &syn::ExprBinary) -> Id {
@@ -373,28 +396,28 @@ impl Lowerer<'_> {
 
     fn der_reference(&mut self, c: &syn::ExprCall) -> Id {
         if self.context != Context::Dynamics {
-            return self.error(c.span(), "`der(..)` is only available in `dynamics`");
+            return self.error_at(&c, "`der(..)` is only available in `dynamics`");
         }
         let name = match (c.args.len(), c.args.first()) {
             (1, Some(Expr::Path(p))) => p.path.get_ident().cloned(),
             _ => None,
         };
         let Some(name) = name else {
-            return self.error(c.span(), "`der(..)` takes one state name, as in `der(v)`");
+            return self.error_at(&c, "`der(..)` takes one state name, as in `der(v)`");
         };
         match self.states.iter().position(|s| *s == name) {
             None => self.error(name.span(), format!("`{name}` is not a state, so `der({name})` is not defined")),
             Some(i) => match self.ders[i] {
                 Some(id) => id,
-                None => self.error(
-                    c.span(),
+                None => self.error_at(
+                    &c,
                     format!("`der({name})` is used before it is defined; move `der({name}) = ..;` above this line"),
                 ),
             },
         }
     }
 
-    fn call(&mut self, name: &Ident, args: &[&Expr], span: Span) -> Id {
+    fn call(&mut self, name: &Ident, args: &[&Expr], whole: &Expr) -> Id {
         let fname = name.to_string();
         let unary = match fname.as_str() {
             "sin" => Some(Unary::Sin),
@@ -437,17 +460,21 @@ impl Lowerer<'_> {
             } else {
                 format!("`a.{fname}(b)` or `{fname}(a, b)`")
             };
-            return self.error(
-                span,
+            return self.error_at(
+                whole,
                 format!("`{fname}` takes {arity} argument(s): write {form}"),
             );
         }
         if fname == "powi" {
             let a = self.expr(args[0]);
             return match integer_literal(args[1]) {
-                Some(n) => self.graph.powi(a, n),
-                None => self.error(
-                    args[1].span(),
+                Some(n) if n.abs() <= MAX_POWI => self.graph.powi(a, n),
+                Some(_) => self.error_at(
+                    &args[1],
+                    format!("`powi` exponents are limited to ±{MAX_POWI}; use `powf` for larger ones"),
+                ),
+                None => self.error_at(
+                    &args[1],
                     "`powi` takes an integer literal exponent, as in `a.powi(2)`; use `powf` for a real exponent",
                 ),
             };
@@ -483,16 +510,16 @@ impl Lowerer<'_> {
                         (cmp, l, r)
                     }
                     None => {
-                        return self.error(
-                            i.cond.span(),
+                        return self.error_at(
+                            &i.cond,
                             "an `if` condition must be one comparison: `<`, `<=`, `>` or `>=`",
                         )
                     }
                 }
             }
             other => {
-                return self.error(
-                    other.span(),
+                return self.error_at(
+                    &other,
                     "an `if` condition must be one comparison: `<`, `<=`, `>` or `>=`",
                 )
             }
@@ -500,8 +527,8 @@ impl Lowerer<'_> {
         let then = match i.then_branch.stmts.as_slice() {
             [syn::Stmt::Expr(e, None)] => self.expr(e),
             _ => {
-                return self.error(
-                    i.then_branch.span(),
+                return self.error_at(
+                    &i.then_branch,
                     "each branch of an `if` must hold one expression",
                 )
             }
@@ -527,14 +554,29 @@ impl Lowerer<'_> {
             Some(v) => v,
             None => {
                 if self.errors.len() == before {
-                    self.error(e.span(), format!("{what} must be a finite number"));
+                    self.error_at(&e, format!("{what} must be a finite number"));
                 }
                 0.0
             }
         }
     }
 
+    /// The matrix `m` as numbers; zero when absent. The flag says whether it was given
+    /// and well formed (so that checks of its values are meaningful).
     fn matrix(
+        &mut self,
+        m: Option<&MatrixDef>,
+        dim: usize,
+        what: &str,
+        cost_span: Span,
+        required: bool,
+    ) -> (Vec<Vec<f64>>, bool) {
+        let before = self.errors.len();
+        let out = self.matrix_entries(m, dim, what, cost_span, required);
+        (out, m.is_some() && self.errors.len() == before)
+    }
+
+    fn matrix_entries(
         &mut self,
         m: Option<&MatrixDef>,
         dim: usize,
@@ -557,8 +599,8 @@ impl Lowerer<'_> {
         match &m.value {
             Expr::Call(c) if matches!(&*c.func, Expr::Path(p) if p.path.is_ident("diag")) => {
                 if c.args.len() != dim {
-                    self.error(
-                        c.span(),
+                    self.error_at(
+                        &c,
                         format!(
                             "`{key}` needs {dim} diagonal entries (one per {what_dim}), found {}",
                             c.args.len(),
@@ -575,8 +617,8 @@ impl Lowerer<'_> {
             }
             Expr::Array(rows) => {
                 if rows.elems.len() != dim {
-                    self.error(
-                        rows.span(),
+                    self.error_at(
+                        &rows,
                         format!(
                             "`{key}` must be {dim}×{dim} (one row per {}), found {} rows",
                             dim_name(what),
@@ -588,15 +630,15 @@ impl Lowerer<'_> {
                 let mut out = zero;
                 for (i, row) in rows.elems.iter().enumerate() {
                     let Expr::Array(row) = row else {
-                        self.error(
-                            row.span(),
+                        self.error_at(
+                            &row,
                             format!("each row of `{key}` is an array `[a, b, ..]`"),
                         );
                         continue;
                     };
                     if row.elems.len() != dim {
-                        self.error(
-                            row.span(),
+                        self.error_at(
+                            &row,
                             format!(
                                 "each row of `{key}` needs {dim} entries, found {}",
                                 row.elems.len()
@@ -611,8 +653,8 @@ impl Lowerer<'_> {
                 for i in 0..dim {
                     for j in 0..i {
                         if out[i][j] != out[j][i] {
-                            self.error(
-                                m.value.span(),
+                            self.error_at(
+                                &m.value,
                                 format!("`{key}` must be symmetric, but entry ({i}, {j}) is {} and ({j}, {i}) is {}", out[i][j], out[j][i]),
                             );
                             return out;
@@ -622,8 +664,8 @@ impl Lowerer<'_> {
                 out
             }
             other => {
-                self.error(
-                    other.span(),
+                self.error_at(
+                    &other,
                     format!("`{key}` takes `diag(a, b, ..)` or a full matrix `[[a, b], [c, d]]`"),
                 );
                 zero
@@ -755,6 +797,7 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
         );
     let mut bindings = Vec::new();
     for (name, kind, binding) in all {
+        check_plain(lw.errors, name);
         let key = name.to_string();
         if let Some(prev) = declared.get(&key) {
             let prev = *prev;
@@ -782,7 +825,7 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
     lw.scope = base_scope.clone();
     lw.context = Context::Dynamics;
     let mut equations = vec![String::new(); states.len()];
-    let mut equation_spans = vec![def.span; states.len()];
+    let mut equation_spans = vec![def.name.to_token_stream(); states.len()];
     match &def.dynamics {
         None => {
             lw.error(
@@ -822,7 +865,7 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
                             Some(i) => {
                                 lw.ders[i] = Some(id);
                                 equations[i] = format!("der({state}) = {}", text_of(value));
-                                equation_spans[i] = value.span();
+                                equation_spans[i] = value.to_token_stream();
                                 if !matches!(
                                     lw.graph.node(id),
                                     crate::graph::Node::Var(_) | crate::graph::Node::Const(_)
@@ -846,7 +889,8 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
             }
         }
     }
-    let f: Vec<Id> = lw.ders.iter().map(|d| d.unwrap_or_else(|| Id(0))).collect();
+    let missing = lw.graph.constant(0.0);
+    let f: Vec<Id> = lw.ders.iter().map(|d| d.unwrap_or(missing)).collect();
 
     // Cost.
     let n = states.len();
@@ -904,6 +948,7 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
 }
 
 fn bind_let(lw: &mut Lowerer, declared: &HashMap<String, &'static str>, name: &Ident, id: Id) {
+    check_plain(lw.errors, name);
     let key = name.to_string();
     if let Some(kind) = declared.get(&key) {
         lw.error(
@@ -953,14 +998,14 @@ fn lower_cost(
             }
         }
     }
-    let q = lw.matrix(c.q.as_ref(), n, "Q", c.span, true);
-    let s = lw.matrix(c.s.as_ref(), n, "S", c.span, false);
-    let r = lw.matrix(c.r.as_ref(), m, "R", c.span, true);
-    for (key, mat, def) in [("Q", &q, &c.q), ("S", &s, &c.s)] {
-        if let Some(d) = def {
+    let (q, q_ok) = lw.matrix(c.q.as_ref(), n, "Q", c.span, true);
+    let (s, s_ok) = lw.matrix(c.s.as_ref(), n, "S", c.span, false);
+    let (r, r_ok) = lw.matrix(c.r.as_ref(), m, "R", c.span, true);
+    for (key, mat, def, ok) in [("Q", &q, &c.q, q_ok), ("S", &s, &c.s, s_ok)] {
+        if let (Some(d), true) = (def, ok) {
             if mat.iter().enumerate().any(|(i, row)| row[i] < 0.0) {
-                lw.error(
-                    d.value.span(),
+                lw.error_at(
+                    &d.value,
                     format!(
                         "`{key}` must be positive semi-definite; its diagonal has a negative entry"
                     ),
@@ -968,10 +1013,10 @@ fn lower_cost(
             }
         }
     }
-    if let Some(d) = &c.r {
+    if let (Some(d), true) = (&c.r, r_ok) {
         if m > 0 && !positive_definite(&r) {
-            lw.error(
-                d.value.span(),
+            lw.error_at(
+                &d.value,
                 "`R` must be positive definite (for `diag(..)`: every entry > 0)",
             );
         }
@@ -987,7 +1032,7 @@ fn lower_cost(
         Some(e) => {
             let v = lw.constant(e, "`dtau`");
             if !(v > 0.0) {
-                lw.error(e.span(), format!("`dtau` must be > 0, found {v}"));
+                lw.error_at(&e, format!("`dtau` must be > 0, found {v}"));
             }
             v
         }

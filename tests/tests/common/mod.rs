@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod oracle;
+
 use std::path::PathBuf;
 
 /// The `plant! { .. }` invocations of a source file of the `models` crate, as the

@@ -1,0 +1,205 @@
+//! Every generated derivative of every model against num-dual (1e-12, relative with a
+//! floor of 1) and against central finite differences (1e-6), at random points.
+
+mod common;
+
+use common::oracle::{check_model, uniform, Transcribed};
+use flop_runtime::{plant, SVector};
+use models::cartpole::CartPole;
+use models::scalar::ScalarTanh;
+use num_dual::{DualNum, DualStruct};
+use rand::rngs::StdRng;
+
+const POINTS: usize = 200;
+const TOL_DUAL: f64 = 1e-12;
+const TOL_FD: f64 = 1e-6;
+
+impl Transcribed<1, 1> for ScalarTanh {
+    fn f<D: DualNum<Primitive = f64> + Copy>(
+        &self,
+        x: &SVector<D, 1>,
+        u: &SVector<D, 1>,
+    ) -> SVector<D, 1> {
+        SVector::from([x[0] * x[0].tanh() + u[0]])
+    }
+    fn g<D: DualNum<Primitive = f64> + Copy>(&self, _x: &SVector<D, 1>) -> D {
+        D::from(0.0)
+    }
+    fn gu<D: DualNum<Primitive = f64> + Copy>(&self, _u: &SVector<D, 1>) -> D {
+        D::from(0.0)
+    }
+    fn sample(&self, rng: &mut StdRng) -> (SVector<f64, 1>, SVector<f64, 1>) {
+        (
+            SVector::from([uniform(rng, -3.0, 3.0)]),
+            SVector::from([uniform(rng, -5.0, 5.0)]),
+        )
+    }
+}
+
+impl Transcribed<4, 1> for CartPole {
+    fn f<D: DualNum<Primitive = f64> + Copy>(
+        &self,
+        x: &SVector<D, 4>,
+        u: &SVector<D, 1>,
+    ) -> SVector<D, 4> {
+        let p = &self.params;
+        let (s, c) = (x[1].sin(), x[1].cos());
+        let den = s.powi(2) * p.m_pole + p.m_cart;
+        let dv = (u[0] + s * p.m_pole * (x[3].powi(2) * p.l - c * p.g)) / den;
+        let domega = (s * p.g - c * dv) / p.l;
+        SVector::from([x[2], x[3], dv, domega])
+    }
+    fn g<D: DualNum<Primitive = f64> + Copy>(&self, x: &SVector<D, 4>) -> D {
+        let p = &self.params;
+        let pi = std::f64::consts::PI;
+        (x[1].powi(2) * -p.a1).exp() * -p.k1
+            + ((x[1] + pi).powi(2) * -p.a2).exp() * p.k2
+            + ((x[1] - pi).powi(2) * -p.a3).exp() * p.k3
+    }
+    fn gu<D: DualNum<Primitive = f64> + Copy>(&self, _u: &SVector<D, 1>) -> D {
+        D::from(0.0)
+    }
+    fn sample(&self, rng: &mut StdRng) -> (SVector<f64, 4>, SVector<f64, 1>) {
+        let x = SVector::from([
+            uniform(rng, -2.0, 2.0),
+            uniform(rng, -4.0, 4.0),
+            uniform(rng, -3.0, 3.0),
+            uniform(rng, -6.0, 6.0),
+        ]);
+        (x, SVector::from([uniform(rng, -10.0, 10.0)]))
+    }
+}
+
+plant! {
+    /// A test plant that uses every function of the DSL, `if`/`else`, `min`/`max`, a
+    /// constant offset C, two inputs with a state-dependent h(x) and an input penalty.
+    pub Zoo {
+        params { k: 2.0, c0: -0.5, umax: 3.0, a: 4.0 }
+        state { p, q, r }
+        input { u1, u2 }
+        dynamics {
+            let w = p.sin() * q.cos() + (0.3 * r).tan();
+            let rho = (1.0 + p.powi(2)).sqrt().ln() + (0.5 * q.tanh()).asin() - (0.4 * r.tanh()).acos();
+            der(p) = w * rho.atan() + p.sinh() / q.cosh() + k * u1 + c0;
+            der(q) = (-0.5 * q.powi(2)).exp() * r.abs() + p.atan2(1.0 + q.powi(2)) - p.hypot(r) * q.signum() * 0.1
+                   + (1.5 + p.sin()).powf(0.7 + 0.1 * q.cos()) + p.exp() * u2 + der(p) * 0.01;
+            der(r) = if p > q { p.max(r) * q } else { q.min(r) - p } + (2.0 + q.cos()) * u1 - r.cos() * u2 - 9.81;
+        }
+        cost {
+            target { p: 0.0, q: 0.0, r: 0.0 }
+            Q = [[1.0, 0.1, 0.0], [0.1, 2.0, 0.0], [0.0, 0.0, 3.0]];
+            R = diag(1.0, 0.5);
+            penalty = (p - 1.0).powi(2) * q.cos().powi(2) + (-(r * r)).exp() / (1.0 + p.powi(2));
+            input_penalty = (-a * (u1 - umax).powi(2)).exp() + (-a * (u1 + umax).powi(2)).exp()
+                          + 0.1 * u1.powi(2) * u2.powi(2) + u2.sin().powi(3);
+            dtau = 0.1;
+        }
+    }
+}
+
+impl Transcribed<3, 2> for Zoo {
+    fn f<D: DualNum<Primitive = f64> + Copy>(
+        &self,
+        x: &SVector<D, 3>,
+        u: &SVector<D, 2>,
+    ) -> SVector<D, 3> {
+        let pr = &self.params;
+        let (p, q, r) = (x[0], x[1], x[2]);
+        let one = D::from(1.0);
+        let w = p.sin() * q.cos() + (r * 0.3).tan();
+        let rho = (p.powi(2) + 1.0).sqrt().ln() + (q.tanh() * 0.5).asin() - (r.tanh() * 0.4).acos();
+        let dp = w * rho.atan() + p.sinh() / q.cosh() + u[0] * pr.k + pr.c0;
+        let abs = |v: D| if v.re() >= 0.0 { v } else { -v };
+        let signum = |v: D| {
+            D::from(if v.re() > 0.0 {
+                1.0
+            } else if v.re() < 0.0 {
+                -1.0
+            } else {
+                0.0
+            })
+        };
+        let hypot = (p.powi(2) + r.powi(2)).sqrt();
+        let base = p.sin() + 1.5;
+        let expo = q.cos() * 0.1 + 0.7;
+        let dq = (q.powi(2) * -0.5).exp() * abs(r) + p.atan2(q.powi(2) + one)
+            - hypot * signum(q) * 0.1
+            + (base.ln() * expo).exp()
+            + p.exp() * u[1]
+            + dp * 0.01;
+        let branch = if p.re() > q.re() {
+            (if p.re() > r.re() { p } else { r }) * q
+        } else {
+            (if q.re() < r.re() { q } else { r }) - p
+        };
+        let dr = branch + (q.cos() + 2.0) * u[0] - r.cos() * u[1] - 9.81;
+        SVector::from([dp, dq, dr])
+    }
+    fn g<D: DualNum<Primitive = f64> + Copy>(&self, x: &SVector<D, 3>) -> D {
+        let (p, q, r) = (x[0], x[1], x[2]);
+        (p - 1.0).powi(2) * q.cos().powi(2) + (-(r * r)).exp() / (p.powi(2) + 1.0)
+    }
+    fn gu<D: DualNum<Primitive = f64> + Copy>(&self, u: &SVector<D, 2>) -> D {
+        let pr = &self.params;
+        ((u[0] - pr.umax).powi(2) * -pr.a).exp()
+            + ((u[0] + pr.umax).powi(2) * -pr.a).exp()
+            + u[0].powi(2) * u[1].powi(2) * 0.1
+            + u[1].sin().powi(3)
+    }
+    fn sample(&self, rng: &mut StdRng) -> (SVector<f64, 3>, SVector<f64, 2>) {
+        // Stay away from the kinks of abs, signum, min, max and the if (measure zero,
+        // but finite differences straddle them within 1e-6).
+        loop {
+            let x = SVector::from([
+                uniform(rng, -1.5, 1.5),
+                uniform(rng, -1.5, 1.5),
+                uniform(rng, -1.5, 1.5),
+            ]);
+            let gaps = [x[0] - x[1], x[0] - x[2], x[1] - x[2], x[1], x[2]];
+            if gaps.iter().all(|g| g.abs() > 1e-3) {
+                return (
+                    x,
+                    SVector::from([uniform(rng, -4.0, 4.0), uniform(rng, -2.0, 2.0)]),
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn scalar_tanh_derivatives() {
+    let w = check_model(&ScalarTanh::default(), POINTS, 1, TOL_DUAL, TOL_FD);
+    println!("ScalarTanh worst: {w:?}");
+}
+
+#[test]
+fn cartpole_derivatives() {
+    let w = check_model(&CartPole::default(), POINTS, 2, TOL_DUAL, TOL_FD);
+    println!("CartPole worst: {w:?}");
+}
+
+#[test]
+fn cartpole_derivatives_with_other_parameters() {
+    let mut plant = CartPole::default();
+    plant.params.m_cart = 2.3;
+    plant.params.l = 0.8;
+    plant.params.a1 = 0.7;
+    let w = check_model(&plant, POINTS, 3, TOL_DUAL, TOL_FD);
+    println!("CartPole (perturbed) worst: {w:?}");
+}
+
+#[test]
+fn zoo_derivatives() {
+    let w = check_model(&Zoo::default(), POINTS, 4, TOL_DUAL, TOL_FD);
+    println!("Zoo worst: {w:?}");
+}
+
+#[test]
+fn zoo_offset_is_the_constant_part() {
+    use flop_runtime::Plant;
+    let z = Zoo::default();
+    let c = z.offset();
+    assert_eq!(c, SVector::from([-0.5, 0.0, -9.81]));
+    assert!(<Zoo as Plant<3, 2>>::HAS_INPUT_PENALTY);
+    assert!(!<CartPole as Plant<4, 1>>::HAS_INPUT_PENALTY);
+}
