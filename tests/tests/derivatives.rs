@@ -7,7 +7,7 @@ use common::oracle::{check_model, uniform, Transcribed};
 use flop_runtime::{plant, SVector};
 use models::cartpole::CartPole;
 use models::scalar::ScalarTanh;
-use num_dual::{DualNum, DualStruct};
+use num_dual::DualNum;
 use rand::rngs::StdRng;
 
 const POINTS: usize = 200;
@@ -200,6 +200,6 @@ fn zoo_offset_is_the_constant_part() {
     let z = Zoo::default();
     let c = z.offset();
     assert_eq!(c, SVector::from([-0.5, 0.0, -9.81]));
-    assert!(<Zoo as Plant<3, 2>>::HAS_INPUT_PENALTY);
-    assert!(!<CartPole as Plant<4, 1>>::HAS_INPUT_PENALTY);
+    const { assert!(<Zoo as Plant<3, 2>>::HAS_INPUT_PENALTY) };
+    const { assert!(!<CartPole as Plant<4, 1>>::HAS_INPUT_PENALTY) };
 }

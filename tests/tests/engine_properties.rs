@@ -148,7 +148,7 @@ fn render(e: &E, vars: &[&str; 3], depth: usize) -> String {
         E::Un(Un::Neg, a) => format!("(-{})", r(a)),
         E::Un(op, a) => {
             let name = format!("{op:?}").to_lowercase();
-            if depth % 2 == 0 {
+            if depth.is_multiple_of(2) {
                 format!("{}.{name}()", r(a))
             } else {
                 format!("{name}({})", r(a))
@@ -161,7 +161,7 @@ fn render(e: &E, vars: &[&str; 3], depth: usize) -> String {
             Bin::Div => format!("({} / {})", r(a), r(b)),
             _ => {
                 let name = format!("{op:?}").to_lowercase();
-                if depth % 2 == 0 {
+                if depth.is_multiple_of(2) {
                     format!("{}.{name}({})", r(a), r(b))
                 } else {
                     format!("{name}({}, {})", r(a), r(b))
