@@ -29,8 +29,9 @@ pub enum InputLinearisation {
     Constant,
 }
 
-/// Smallest |pivot| over largest |pivot| below which Φ̃ᵀ + G counts as singular.
-pub const SINGULAR_PIVOT_RATIO: f64 = 1e-13;
+/// Φ̃ᵀ + G counts as singular when its smallest |pivot| is below this fraction of its
+/// terms' size, max(max|Φ̃_ij|, max|G_ij|): the sum has then cancelled to rounding noise.
+pub const SINGULAR_PIVOT_RATIO: f64 = 1e-12;
 
 /// The FLOP controller of thesis eq 84 for a generated plant `P`; monomorphised per
 /// plant, and allocation-free in [`FlopController::control`].
@@ -174,9 +175,12 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
             return Err(FlopError::NonFiniteState { index, value });
         }
         let eval = self.plant.fused(x);
-        let system = (eval.phi_jacobian + self.input_jacobian).transpose() + self.g;
         let rhs = self.cost.q * (x - self.cost.target) + eval.penalty_gradient;
-        let (lambda, pivot_ratio) = linalg::solve(system, rhs);
+        let phi = eval.phi_jacobian + self.input_jacobian;
+        let system = phi.transpose() + self.g;
+        let scale = phi.amax().max(self.g.amax());
+        let (lambda, min_pivot) = linalg::solve(system, rhs);
+        let pivot_ratio = if scale > 0.0 { min_pivot / scale } else { 0.0 };
         if !(pivot_ratio > SINGULAR_PIVOT_RATIO) {
             return Err(FlopError::SingularSystem { pivot_ratio });
         }

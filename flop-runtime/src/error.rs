@@ -66,7 +66,7 @@ pub enum FlopError {
     /// Φ(x)ᵀ + G is singular (or numerically so) at this state.
     #[error("the system matrix Φ(x)ᵀ + G is singular at this state (pivot ratio {pivot_ratio:e}); change dtau or G")]
     SingularSystem {
-        /// Smallest over largest |pivot| of its LU factorisation.
+        /// Smallest |pivot| of its LU factorisation over the size of its terms.
         pivot_ratio: f64,
     },
     /// The law produced NaN or an infinity (for example from an overflowing plant).

@@ -12,6 +12,9 @@
 // this crate too (its doctests and unit tests).
 extern crate self as flop_runtime;
 
+#[doc = include_str!("../../docs/dsl.md")]
+pub mod dsl {}
+
 pub mod controller;
 pub mod error;
 pub mod linalg;

@@ -12,14 +12,13 @@
 use nalgebra::{DMatrix, SMatrix, SVector};
 
 /// Solves `a · y = b` by Gaussian elimination with partial pivoting. Returns the solution
-/// and the ratio of the smallest to the largest |pivot| (0 when `a` is exactly
-/// singular), a cheap indicator of near-singularity.
+/// and the smallest |pivot| (0 when `a` is exactly singular): compared with the size of
+/// the entries, a cheap indicator of near-singularity.
 pub fn solve<const N: usize>(
     mut a: SMatrix<f64, N, N>,
     mut b: SVector<f64, N>,
 ) -> (SVector<f64, N>, f64) {
     let mut lo = f64::INFINITY;
-    let mut hi = 0.0f64;
     for k in 0..N {
         // Pivot: the largest |a_ik| at or below the diagonal.
         let mut p = k;
@@ -34,7 +33,6 @@ pub fn solve<const N: usize>(
         }
         let pivot = a[(k, k)];
         lo = lo.min(pivot.abs());
-        hi = hi.max(pivot.abs());
         if pivot == 0.0 || !pivot.is_finite() {
             return (SVector::repeat(f64::NAN), 0.0);
         }
@@ -55,8 +53,7 @@ pub fn solve<const N: usize>(
         }
         b[k] = s / a[(k, k)];
     }
-    let ratio = if hi > 0.0 { lo / hi } else { 0.0 };
-    (b, ratio)
+    (b, lo)
 }
 
 fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> DMatrix<f64> {
@@ -104,16 +101,16 @@ mod tests {
     fn solve_matches_a_known_system() {
         let a = SMatrix::<f64, 3, 3>::new(0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0);
         let y = SVector::<f64, 3>::new(1.0, -2.0, 0.5);
-        let (sol, ratio) = solve(a, a * y);
+        let (sol, pivot) = solve(a, a * y);
         assert!((sol - y).amax() < 1e-14);
-        assert!(ratio > 0.1);
+        assert!(pivot > 0.1);
     }
 
     #[test]
     fn solve_reports_singular_matrices() {
         let a = SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 4.0);
-        let (_, ratio) = solve(a, SVector::<f64, 2>::new(1.0, 1.0));
-        assert!(ratio < 1e-15);
+        let (_, pivot) = solve(a, SVector::<f64, 2>::new(1.0, 1.0));
+        assert!(pivot < 1e-15);
     }
 
     #[test]

@@ -34,7 +34,7 @@ pub struct FusedEval<const N: usize, const M: usize> {
 }
 
 /// A plant ẋ = f(x, u) = φ(x) + h(x)·u + C with N states and M inputs, as generated
-/// by [`plant!`](crate::plant). Every method is straight-line code without allocation.
+/// by [`plant!`](macro@crate::plant). Every method is straight-line code without allocation.
 pub trait Plant<const N: usize, const M: usize> {
     /// The plant's name, as declared.
     const NAME: &'static str;

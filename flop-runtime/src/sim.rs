@@ -23,12 +23,12 @@ pub enum Integrator {
 /// Settings of a closed-loop run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimConfig<const M: usize> {
-    /// Length of the run [s].
+    /// Length of the run, in seconds.
     pub horizon: f64,
     /// Control period: the controller is sampled every `control_period` seconds and its
     /// input held (zero-order hold). A whole multiple of `step`.
     pub control_period: f64,
-    /// Integrator step [s].
+    /// Integrator step, in seconds.
     pub step: f64,
     /// Integration scheme.
     pub integrator: Integrator,
@@ -105,7 +105,7 @@ pub enum SimError {
 /// A recorded run: one sample per integrator step.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trajectory<const N: usize, const M: usize> {
-    /// Times [s].
+    /// Times, in seconds.
     pub t: Vec<f64>,
     /// States.
     pub x: Vec<SVector<f64, N>>,

@@ -10,7 +10,7 @@
 use crate::graph::{Binary, Graph, Id, Node, Unary, Var};
 
 /// The tangents of `roots` with respect to `seeds`: `result[r][s]` is
-/// ∂ roots[r] / ∂ seeds[s] as a node of `graph`.
+/// ∂ `roots[r]` / ∂ `seeds[s]` as a node of `graph`.
 pub fn tangents(graph: &mut Graph, roots: &[Id], seeds: &[Var]) -> Vec<Vec<Id>> {
     let k = seeds.len();
     let zero = graph.constant(0.0);

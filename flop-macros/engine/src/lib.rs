@@ -4,7 +4,7 @@
 //!
 //! 1. [`ast`]: parse the DSL tokens into a model of the input;
 //! 2. [`lower`]: resolve names, check declarations, build the expression [`graph`];
-//! 3. [`derive`]: the control-affine split and every Jacobian, by forward-mode
+//! 3. [`mod@derive`]: the control-affine split and every Jacobian, by forward-mode
 //!    differentiation ([`diff`]) on the graph, with simplification and sharing of
 //!    equal subexpressions built into the graph's constructors;
 //! 4. [`emit`]: straight-line Rust for each generated function.

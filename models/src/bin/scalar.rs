@@ -1,0 +1,128 @@
+//! The scalar plant of thesis §2.5 under FLOP with g0 (eq 45), FLOP with the best Δτ of a
+//! sweep, and LQR linearised at the target: a table of J(T), settling time and peak
+//! |u|, and the trajectories as CSV.
+//!
+//! Usage: `scalar [--out DIR]` (default `out/scalar`).
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use flop_runtime::{Plant, Trajectory};
+use models::scalar::{self, ScalarTanh, Summary};
+
+fn out_dir() -> Result<PathBuf, String> {
+    let mut args = std::env::args().skip(1);
+    let mut dir = PathBuf::from("out/scalar");
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--out" => dir = PathBuf::from(args.next().ok_or("--out needs a directory")?),
+            "-h" | "--help" => {
+                println!("usage: scalar [--out DIR]   (default out/scalar)");
+                std::process::exit(0);
+            }
+            other => {
+                return Err(format!(
+                    "unknown argument `{other}`; usage: scalar [--out DIR]"
+                ))
+            }
+        }
+    }
+    Ok(dir)
+}
+
+fn write(dir: &std::path::Path, name: &str, traj: &Trajectory<1, 1>) -> Result<PathBuf, String> {
+    let path = dir.join(format!("{name}.csv"));
+    let file = File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    traj.write_csv(
+        BufWriter::new(file),
+        &ScalarTanh::STATE_NAMES,
+        &ScalarTanh::INPUT_NAMES,
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
+}
+
+fn row(name: &str, dtau: Option<f64>, s: &Summary) {
+    let dtau = dtau.map_or("-".to_string(), |d| format!("{d:.4}"));
+    let settle = s
+        .settling_time
+        .map_or("never".to_string(), |t| format!("{t:.3}"));
+    println!(
+        "{name:<18} {dtau:>8} {:>10.5} {settle:>10} {:>10.4}",
+        s.final_cost, s.peak_input
+    );
+}
+
+fn run() -> Result<(), String> {
+    let dir = out_dir()?;
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let (a, b) = scalar::linearisation();
+    let g0 = scalar::g0();
+    let k = scalar::lqr_gain().map_err(|e| e.to_string())?;
+    println!(
+        "Scalar plant of thesis §2.5: dx/dt = x tanh(x) + u, x_T = 1, x0 = {}, q = 1, r = 0.1",
+        scalar::X0
+    );
+    println!("linearised at x_T: a = {a:.6}, b = {b}; g0 (eq 45) = {g0:.6}, dtau = -1/g0 = {:.6}; LQR gain k = {k:.6}", -1.0 / g0);
+    println!(
+        "horizon {} s, step {} s (RK4, control every step); settling band 2 % of |x0 - x_T|\n",
+        scalar::HORIZON,
+        scalar::STEP
+    );
+
+    let flop_g0 = scalar::run_flop(-1.0 / g0).map_err(|e| e.to_string())?;
+    let lqr = scalar::run_lqr().map_err(|e| e.to_string())?;
+    let sweep = scalar::sweep().ok_or("no dtau of the sweep settles")?;
+    let flop_best = scalar::run_flop(sweep.best_dtau).map_err(|e| e.to_string())?;
+
+    println!(
+        "{:<18} {:>8} {:>10} {:>10} {:>10}",
+        "controller", "dtau", "J(T)", "settle [s]", "peak |u|"
+    );
+    row(
+        "FLOP g0 (eq 45)",
+        Some(-1.0 / g0),
+        &scalar::summary(&flop_g0),
+    );
+    row("FLOP best dtau", Some(sweep.best_dtau), &sweep.best);
+    row("LQR", None, &scalar::summary(&lqr));
+    let grid = scalar::sweep_grid();
+    let settled: Vec<f64> = grid
+        .iter()
+        .copied()
+        .filter(|d| !sweep.failed.contains(d) && !sweep.unsettled.contains(d))
+        .collect();
+    let (lo, hi) = (
+        settled.first().copied().unwrap_or(f64::NAN),
+        settled.last().copied().unwrap_or(f64::NAN),
+    );
+    println!(
+        "\nsweep: {} dtau values log-spaced in [0.01, 2] s; runs settle for dtau in [{lo:.3}, {hi:.3}]. \
+         Below, the gain is too weak to settle in {} s; above, Phi(x) - 1/dtau passes through 0 on the path \
+         ({} runs stopped as singular, the others jumped past it with huge inputs).",
+        grid.len(),
+        scalar::HORIZON,
+        sweep.failed.len()
+    );
+    for (name, traj) in [
+        ("flop_g0", &flop_g0),
+        ("flop_best", &flop_best),
+        ("lqr", &lqr),
+    ] {
+        let path = write(&dir, name, traj)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,294 @@
+//! The closed-loop simulator: the integrators' orders of convergence, zero-order hold,
+//! saturation, the running cost and the CSV export.
+
+use flop_runtime::sim::step;
+use flop_runtime::{
+    plant, simulate, Controller, FlopError, Integrator, Plant, SVector, SimConfig, SimError,
+};
+
+plant! {
+    /// ẍ = −x + u: with u = 0, x(t) = cos t from (1, 0).
+    pub Oscillator {
+        state { x, v }
+        input { u }
+        dynamics { der(x) = v; der(v) = -x + u; }
+        cost { target { x: 0.0, v: 0.0 } Q = diag(1.0, 0.0); R = diag(1.0); dtau = 0.1; }
+    }
+}
+
+plant! {
+    /// ẋ = −x + u.
+    pub Decay {
+        state { x }
+        input { u }
+        dynamics { der(x) = -x + u; }
+        cost { target { x: 0.0 } Q = diag(1.0); R = diag(2.0); dtau = 0.1; }
+    }
+}
+
+/// A controller that applies a fixed input and records when it was asked.
+struct Recorder {
+    u: f64,
+    times: Vec<f64>,
+}
+
+impl<const N: usize> Controller<N, 1> for Recorder {
+    fn control(&mut self, t: f64, _x: &SVector<f64, N>) -> Result<SVector<f64, 1>, FlopError> {
+        self.times.push(t);
+        Ok(SVector::from([self.u]))
+    }
+}
+
+fn oscillator_error(integrator: Integrator, h: f64) -> f64 {
+    let plant = Oscillator::default();
+    let mut x = SVector::from([1.0, 0.0]);
+    let steps = (1.0 / h).round() as usize;
+    for _ in 0..steps {
+        x = step(&plant, integrator, h, &x, &SVector::zeros(), &|_| 0.0).0;
+    }
+    ((x[0] - 1f64.cos()).powi(2) + (x[1] + 1f64.sin()).powi(2)).sqrt()
+}
+
+#[test]
+fn rk4_converges_with_order_four_and_euler_with_order_one() {
+    for (integrator, order) in [(Integrator::Rk4, 4.0), (Integrator::Euler, 1.0)] {
+        let hs = [0.1, 0.05, 0.025, 0.0125];
+        let errors: Vec<f64> = hs
+            .iter()
+            .map(|&h| oscillator_error(integrator, h))
+            .collect();
+        for w in errors.windows(2) {
+            let observed = (w[0] / w[1]).log2();
+            assert!(
+                (observed - order).abs() < 0.15,
+                "{integrator:?}: observed order {observed}, errors {errors:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_controller_is_sampled_with_zero_order_hold() {
+    let plant = Decay::default();
+    let mut rec = Recorder {
+        u: 1.0,
+        times: Vec::new(),
+    };
+    let config = SimConfig {
+        control_period: 0.1,
+        ..SimConfig::new(1.0, 0.01)
+    };
+    let traj = simulate(
+        &plant,
+        &mut rec,
+        SVector::from([0.0]),
+        &Decay::default_cost(),
+        &SVector::zeros(),
+        &config,
+    )
+    .unwrap();
+    assert_eq!(rec.times.len(), 10);
+    for (k, t) in rec.times.iter().enumerate() {
+        assert!((t - 0.1 * k as f64).abs() < 1e-12);
+    }
+    assert_eq!(traj.t.len(), 101);
+    // ẋ = −x + 1 from 0: x(1) = 1 − e^{−1}.
+    let x1 = traj.x.last().unwrap()[0];
+    assert!((x1 - (1.0 - (-1f64).exp())).abs() < 1e-9, "x(1) = {x1}");
+}
+
+#[test]
+fn inputs_are_saturated() {
+    let plant = Decay::default();
+    let mut rec = Recorder {
+        u: 10.0,
+        times: Vec::new(),
+    };
+    let config = SimConfig {
+        u_max: SVector::from([0.5]),
+        u_min: SVector::from([-0.5]),
+        ..SimConfig::new(1.0, 0.01)
+    };
+    let traj = simulate(
+        &plant,
+        &mut rec,
+        SVector::from([0.0]),
+        &Decay::default_cost(),
+        &SVector::zeros(),
+        &config,
+    )
+    .unwrap();
+    assert!(traj.u.iter().all(|u| u[0] == 0.5));
+    assert_eq!(traj.peak_input()[0], 0.5);
+    let x1 = traj.x.last().unwrap()[0];
+    assert!((x1 - 0.5 * (1.0 - (-1f64).exp())).abs() < 1e-9);
+}
+
+#[test]
+fn running_cost_matches_its_closed_form() {
+    // ẋ = −x from 1 with u = 0, R irrelevant: J(T) = ∫ ½ e^{−2t} dt = ¼ (1 − e^{−2T}).
+    let plant = Decay::default();
+    let mut rec = Recorder {
+        u: 0.0,
+        times: Vec::new(),
+    };
+    let traj = simulate(
+        &plant,
+        &mut rec,
+        SVector::from([1.0]),
+        &Decay::default_cost(),
+        &SVector::zeros(),
+        &SimConfig::new(2.0, 0.01),
+    )
+    .unwrap();
+    let exact = 0.25 * (1.0 - (-4f64).exp());
+    assert!(
+        (traj.final_cost() - exact).abs() < 1e-10,
+        "J = {} vs {exact}",
+        traj.final_cost()
+    );
+    // With a constant input u = 1 against u_T = 0: ½ R u² = 1 per second more.
+    let mut rec = Recorder {
+        u: 1.0,
+        times: Vec::new(),
+    };
+    let traj = simulate(
+        &plant,
+        &mut rec,
+        SVector::from([1.0]),
+        &Decay::default_cost(),
+        &SVector::zeros(),
+        &SimConfig::new(2.0, 0.01),
+    )
+    .unwrap();
+    // x ≡ 1 (equilibrium of ẋ = −x + 1): J = ½·1·2 + ½·2·1·2 = 3.
+    assert!(
+        (traj.final_cost() - 3.0).abs() < 1e-10,
+        "J = {}",
+        traj.final_cost()
+    );
+}
+
+#[test]
+fn settling_time_is_the_entry_into_the_band_for_good() {
+    let plant = Decay::default();
+    let mut rec = Recorder {
+        u: 0.0,
+        times: Vec::new(),
+    };
+    let traj = simulate(
+        &plant,
+        &mut rec,
+        SVector::from([1.0]),
+        &Decay::default_cost(),
+        &SVector::zeros(),
+        &SimConfig::new(5.0, 0.001),
+    )
+    .unwrap();
+    // e^{−t} ≤ 0.02 from t = ln 50.
+    let t = traj.settling_time(&SVector::from([0.0]), 0.02).unwrap();
+    assert!((t - 50f64.ln()).abs() < 2e-3, "settling at {t}");
+    assert_eq!(traj.settling_time(&SVector::from([0.0]), 1e-9), None);
+}
+
+#[test]
+fn bad_settings_and_failures_are_typed_errors() {
+    let plant = Decay::default();
+    let cost = Decay::default_cost();
+    let mut rec = Recorder {
+        u: 0.0,
+        times: Vec::new(),
+    };
+    let x0 = SVector::from([1.0]);
+    let bad_period = SimConfig {
+        control_period: 0.015,
+        ..SimConfig::new(1.0, 0.01)
+    };
+    assert!(matches!(
+        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_period),
+        Err(SimError::InvalidConfig(_))
+    ));
+    let bad_step = SimConfig::new(1.0, 0.0);
+    assert!(matches!(
+        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_step),
+        Err(SimError::InvalidConfig(_))
+    ));
+    let bad_limits = SimConfig {
+        u_min: SVector::from([1.0]),
+        u_max: SVector::from([-1.0]),
+        ..SimConfig::new(1.0, 0.01)
+    };
+    assert!(matches!(
+        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_limits),
+        Err(SimError::InvalidConfig(_))
+    ));
+    assert!(matches!(
+        simulate(
+            &plant,
+            &mut rec,
+            SVector::from([f64::NAN]),
+            &cost,
+            &SVector::zeros(),
+            &SimConfig::new(1.0, 0.01)
+        ),
+        Err(SimError::Diverged { .. })
+    ));
+    // A controller failure stops the run with its time and cause.
+    let mut flop = flop_runtime::FlopController::new(plant, cost).unwrap();
+    let mut failing = |t: f64, x: &SVector<f64, 1>| {
+        if t > 0.5 {
+            Err(FlopError::NonFiniteOutput)
+        } else {
+            Controller::control(&mut flop, t, x)
+        }
+    };
+    type Law<'a> = &'a mut dyn FnMut(f64, &SVector<f64, 1>) -> Result<SVector<f64, 1>, FlopError>;
+    struct Wrap<'a>(Law<'a>);
+    impl Controller<1, 1> for Wrap<'_> {
+        fn control(&mut self, t: f64, x: &SVector<f64, 1>) -> Result<SVector<f64, 1>, FlopError> {
+            (self.0)(t, x)
+        }
+    }
+    let e = simulate(
+        &plant,
+        &mut Wrap(&mut failing),
+        x0,
+        &cost,
+        &SVector::zeros(),
+        &SimConfig::new(1.0, 0.01),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, SimError::Controller { t, source: FlopError::NonFiniteOutput } if (t - 0.51).abs() < 1e-9),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn trajectories_export_to_csv() {
+    let plant = Oscillator::default();
+    let mut rec = Recorder {
+        u: 0.0,
+        times: Vec::new(),
+    };
+    let traj = simulate(
+        &plant,
+        &mut rec,
+        SVector::from([1.0, 0.0]),
+        &Oscillator::default_cost(),
+        &SVector::zeros(),
+        &SimConfig::new(0.1, 0.05),
+    )
+    .unwrap();
+    let mut out = Vec::new();
+    traj.write_csv(&mut out, &Oscillator::STATE_NAMES, &Oscillator::INPUT_NAMES)
+        .unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t,x,v,u,J");
+    assert_eq!(lines.len(), 4);
+    assert!(lines[1].starts_with("0,1,0,0,0"));
+    let last: Vec<f64> = lines[3].split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!(last.len(), 5);
+    assert!((last[0] - 0.1).abs() < 1e-12 && (last[1] - 0.1f64.cos()).abs() < 1e-6);
+}
