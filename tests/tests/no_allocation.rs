@@ -1,0 +1,70 @@
+//! The control step and the simulation step allocate nothing: a counting global
+//! allocator watches them.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use flop_runtime::sim::step;
+use flop_runtime::{FlopController, Integrator, Plant, SMatrix, SVector};
+use models::cartpole::CartPole;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+struct Counting;
+
+// SAFETY: every call is forwarded unchanged to the system allocator, which upholds
+// `GlobalAlloc`'s contract; the counter is a thread-local `Cell` that itself never
+// allocates (const-initialised).
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|a| a.set(a.get() + 1));
+        // SAFETY: same layout, forwarded to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let n = allocations_during(|| {
+        let v: Vec<u64> = std::hint::black_box(vec![1, 2, 3]);
+        assert_eq!(v.len(), 3);
+    });
+    assert!(n >= 1);
+}
+
+#[test]
+fn control_and_simulation_steps_do_not_allocate() {
+    let plant = CartPole::default();
+    let mut cost = CartPole::default_cost();
+    cost.s = SMatrix::zeros();
+    let flop = FlopController::new(plant, cost).unwrap();
+    let states: Vec<SVector<f64, 4>> = (0..100)
+        .map(|k| SVector::from([0.01 * k as f64, 0.5 - 0.01 * k as f64, 0.1, -0.2]))
+        .collect();
+    let mut sink = 0.0;
+    let n = allocations_during(|| {
+        for x in &states {
+            let u = flop.control(x).unwrap();
+            let fused = plant.fused(x);
+            let (next, dj) = step(&plant, Integrator::Rk4, 1e-3, x, &u, &|s| plant.penalty(s));
+            sink += u[0] + fused.drift[2] + next[1] + dj;
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(n, 0, "{n} allocations in 100 control and simulation steps");
+}
