@@ -6,6 +6,7 @@
 use flop_engine::graph::Var;
 use num_dual::{gradient, hessian, Dual2SVec64, DualNum, DualSVec64};
 use proptest::prelude::*;
+use proptest::test_runner::TestRunner;
 use std::cell::Cell;
 
 #[derive(Clone, Copy, Debug)]
@@ -186,6 +187,8 @@ fn render(e: &E, vars: &[&str; 3], depth: usize) -> String {
 }
 
 thread_local! {
+    /// The largest |engine − num-dual| / max(1, |num-dual|) seen, for the report.
+    static WORST: Cell<f64> = const { Cell::new(0.0) };
     /// The largest magnitude of any intermediate value or derivative of the last
     /// evaluation: the scale of the rounding errors both sides make.
     static SCALE: Cell<f64> = const { Cell::new(0.0) };
@@ -340,6 +343,8 @@ fn plant_text(e: &E) -> String {
 /// 12288.1390322387 and num-dual 12288.1390321040).
 fn close(a: f64, b: f64, scale: f64) -> Result<(), TestCaseError> {
     let bound = 1e-12 * b.abs().max(1.0).max(scale);
+    let relative = (a - b).abs() / b.abs().max(1.0);
+    WORST.with(|w| w.set(w.get().max(relative)));
     prop_assert!(
         (a - b).abs() <= bound,
         "engine {a:e} vs num-dual {b:e} (scale {scale:e})"
@@ -354,50 +359,71 @@ fn cases() -> u32 {
         .unwrap_or(10_000)
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), max_global_rejects: 1_000_000, ..ProptestConfig::default() })]
+/// One case: the tree `e` at the point `p`.
+fn check_case(e: &E, p: [f64; 3]) -> Result<(), TestCaseError> {
+    let text = plant_text(e);
+    let tokens: proc_macro2::TokenStream = text.parse().expect("rendered DSL lexes");
+    let analysis = match flop_engine::analyse(tokens) {
+        Ok(a) => a,
+        Err((errors, _)) => return Err(TestCaseError::fail(format!("{text}: {}", errors[0]))),
+    };
+    // num-dual: value, gradient and Hessian of the tree at p.
+    SCALE.with(|s| s.set(0.0));
+    let pv = nalgebra::SVector::<f64, 3>::from(p);
+    let (v, grad) = gradient(
+        |d: nalgebra::SVector<DualSVec64<3>, 3>| eval(e, &[d[0], d[1], d[2]]),
+        &pv,
+    );
+    let (_, _, hess) = hessian(
+        |d: nalgebra::SVector<Dual2SVec64<3>, 3>| eval(e, &[d[0], d[1], d[2]]),
+        &pv,
+    );
+    let scale = SCALE.with(|s| s.get()).max(grad.amax()).max(hess.amax());
+    prop_assume!(
+        v.is_finite() && grad.iter().chain(hess.iter()).all(|g| g.is_finite()) && scale < 1e3
+    );
 
-    #[test]
-    fn engine_derivatives_match_num_dual(
-        e in expr(),
-        p in prop::array::uniform3(-1.5f64..1.5),
-    ) {
-        let text = plant_text(&e);
-        let tokens: proc_macro2::TokenStream = text.parse().expect("rendered DSL lexes");
-        let analysis = match flop_engine::analyse(tokens) {
-            Ok(a) => a,
-            Err((errors, _)) => return Err(TestCaseError::fail(format!("{text}: {}", errors[0]))),
-        };
-        // num-dual: value, gradient and Hessian of the tree at p.
-        SCALE.with(|s| s.set(0.0));
-        let pv = nalgebra::SVector::<f64, 3>::from(p);
-        let (v, grad) = gradient(|d: nalgebra::SVector<DualSVec64<3>, 3>| eval(&e, &[d[0], d[1], d[2]]), &pv);
-        let (_, _, hess) = hessian(|d: nalgebra::SVector<Dual2SVec64<3>, 3>| eval(&e, &[d[0], d[1], d[2]]), &pv);
-        let scale = SCALE.with(|s| s.get()).max(grad.amax()).max(hess.amax());
-        prop_assume!(v.is_finite() && grad.iter().chain(hess.iter()).all(|g| g.is_finite()) && scale < 1e3);
-
-        let g = &analysis.model.graph;
-        let d = &analysis.derived;
-        let env = |var: Var| match var {
-            Var::State(i) | Var::Input(i) => p[i],
-            Var::Param(_) => f64::NAN,
-        };
-        let penalty = g.eval(&[analysis.model.cost.penalty], &env)[0];
-        close(penalty, v, scale)?;
-        let phi_row = g.eval(&d.phi_jac[0], &env);
-        let gamma = g.eval(&d.gamma, &env);
-        let gu = g.eval(&d.gu_grad, &env);
-        for k in 0..3 {
-            close(phi_row[k], grad[k], scale)?;
-            close(gamma[k], grad[k], scale)?;
-            close(gu[k], grad[k], scale)?;
-            let row = g.eval(&d.gu_hess[k], &env);
-            for l in 0..3 {
-                close(row[l], hess[(k, l)], scale)?;
-            }
+    let g = &analysis.model.graph;
+    let d = &analysis.derived;
+    let env = |var: Var| match var {
+        Var::State(i) | Var::Input(i) => p[i],
+        Var::Param(_) => f64::NAN,
+    };
+    let penalty = g.eval(&[analysis.model.cost.penalty], &env)[0];
+    close(penalty, v, scale)?;
+    let phi_row = g.eval(&d.phi_jac[0], &env);
+    let gamma = g.eval(&d.gamma, &env);
+    let gu = g.eval(&d.gu_grad, &env);
+    for k in 0..3 {
+        close(phi_row[k], grad[k], scale)?;
+        close(gamma[k], grad[k], scale)?;
+        close(gu[k], grad[k], scale)?;
+        let row = g.eval(&d.gu_hess[k], &env);
+        for l in 0..3 {
+            close(row[l], hess[(k, l)], scale)?;
         }
-        // The input matrix of der(x0) = e + u0 is e_0, exactly.
-        let h = g.eval(&d.h[0], &env);
-        prop_assert_eq!(h, vec![1.0, 0.0, 0.0]);
     }
+    // The input matrix of der(x0) = e + u0 is e_0, exactly.
+    let h = g.eval(&d.h[0], &env);
+    prop_assert_eq!(h, vec![1.0, 0.0, 0.0]);
+    Ok(())
+}
+
+#[test]
+fn engine_derivatives_match_num_dual() {
+    let config = ProptestConfig {
+        cases: cases(),
+        max_global_rejects: 1_000_000,
+        ..ProptestConfig::default()
+    };
+    let mut runner = TestRunner::new(config);
+    let strategy = (expr(), prop::array::uniform3(-1.5f64..1.5));
+    if let Err(e) = runner.run(&strategy, |(e, p)| check_case(&e, p)) {
+        panic!("{e}");
+    }
+    println!(
+        "{} expression trees passed; largest |engine − num-dual| / max(1, |num-dual|) = {:e}",
+        cases(),
+        WORST.with(Cell::get)
+    );
 }
