@@ -97,20 +97,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
             });
         }
         let x_t = cost.target;
-        let b = plant.input_matrix(&x_t);
-        let drift_t = plant.drift(&x_t) + plant.offset();
-        if !b.iter().chain(drift_t.iter()).all(|v| v.is_finite()) {
-            return Err(FlopError::NonFiniteTarget);
-        }
-        // u_T = −B⁺ (φ(x_T) + C): the input that holds x_T (eq 93). The SVD-based
-        // pseudo-inverse handles a rank-deficient B; the residual says whether the
-        // target is an equilibrium at all.
-        let b_pinv = linalg::pseudo_inverse(&b, 1e-12).ok_or(FlopError::NonFiniteTarget)?;
-        let u_target = -(b_pinv * drift_t);
-        let residual = (drift_t + b * u_target).norm();
-        if residual > 1e-9 * (1.0 + drift_t.norm()) {
-            return Err(FlopError::TargetNotEquilibrium { residual });
-        }
+        let (u_target, b) = crate::lqr::target_input(&plant, &x_t)?;
         let input_jacobian = match linearisation {
             InputLinearisation::AtTarget => plant.input_jacobian(&x_t, &u_target),
             InputLinearisation::Constant => SMatrix::zeros(),
@@ -157,6 +144,16 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// The linearisation of h(x)·u in use.
     pub fn linearisation(&self) -> InputLinearisation {
         self.linearisation
+    }
+
+    /// A controller whose G = −(Q P⁻¹ + Aᵀ) makes it exactly LQR on the linearisation at
+    /// the target (P the Riccati solution), while g(x) still acts away from it.
+    pub fn lqr_matched(plant: P, cost: CostSpec<N, M>) -> Result<Self, FlopError> {
+        let design = crate::lqr::lqr_design(&plant, &cost)?;
+        let g = crate::lqr::lqr_matched_g(&design.linearisation.a, &cost.q, &design.p)?;
+        let mut flop = Self::new(plant, cost)?;
+        flop.set_g(g)?;
+        Ok(flop)
     }
 
     /// Replaces G = −I/Δτ by another matrix (for example the LQR-matched G). It must

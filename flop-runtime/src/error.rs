@@ -69,6 +69,18 @@ pub enum FlopError {
         /// Smallest |pivot| of its LU factorisation over the size of its terms.
         pivot_ratio: f64,
     },
+    /// The Riccati equation has no stabilising solution.
+    #[error("no stabilising Riccati solution: {reason}")]
+    NotStabilisable {
+        /// What failed.
+        reason: &'static str,
+    },
+    /// The Riccati solver's refined residual stayed too large.
+    #[error("the Riccati solution is inaccurate (relative residual {relative_residual:e} > 1e-9)")]
+    RiccatiInaccurate {
+        /// ‖residual‖ over the size of its terms.
+        relative_residual: f64,
+    },
     /// The law produced NaN or an infinity (for example from an overflowing plant).
     #[error("the control law produced a non-finite input")]
     NonFiniteOutput,

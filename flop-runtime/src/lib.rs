@@ -20,13 +20,14 @@ pub mod error;
 pub mod linalg;
 pub mod lqr;
 pub mod plant;
+pub mod riccati;
 pub mod sim;
 pub mod validate;
 
 pub use controller::{Controller, FlopController, InputLinearisation};
 pub use error::FlopError;
 pub use flop_macros::plant;
-pub use lqr::LinearFeedback;
+pub use lqr::{lqr_design, LinearFeedback, LqrDesign};
 pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
 pub use plant::{CostSpec, FusedEval, Plant};
