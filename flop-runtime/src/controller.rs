@@ -1,14 +1,18 @@
-//! The FLOP feedback law of thesis eq 84, in tracking form.
+//! The FLOP feedback laws, in tracking form, with h(x)·u linearised as in eq 93:
+//! B = h(x_T), 𝒜 = ∂(h(x)u)/∂x at (x_T, u_T), Φ̃ = Φ + 𝒜, u_T = −B⁺ (φ(x_T) + C).
 //!
-//! u = u_T + R⁻¹ Bᵀ (Φ̃(x)ᵀ + G)⁻¹ (Q (x − x_T) + γ(x)),  G = −I/Δτ,
+//! - eq 84: u = u_T + R⁻¹ Bᵀ λ,  (Φ̃(x)ᵀ + G) λ = Q (x − x_T) + γ(x),  G = −I/Δτ;
+//! - eq 97, when S ≠ 0: ½ẋᵀSẋ with ẋ = d(x) + B u, d = φ(x) + 𝒜 (x − x_T) + C, adds
+//!   BᵀS ẋ to the stationarity in u and Φ̃ᵀ S ẋ to the costate equation;
+//! - eq 108-110, when the plant has g(u): λ as in eq 84, then u from
+//!   R (u − u_T) + ∇g(u) − Bᵀλ = 0 by a safeguarded Newton iteration.
 //!
-//! with B = h(x_T), 𝒜 = ∂(h(x)u)/∂x at (x_T, u_T), Φ̃ = Φ + 𝒜 (eq 93) and
-//! u_T = −B⁺ (φ(x_T) + C). The derivation, and the signs the thesis gets wrong, are in
-//! `docs/theory.md`.
+//! The derivations, and the signs the thesis gets wrong, are in `docs/theory.md`.
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::FlopError;
+use crate::input_solve::{minimise_input, NewtonSettings, SolveReport};
 use crate::linalg;
 use crate::plant::{CostSpec, Plant};
 use crate::validate::check_cost;
@@ -33,8 +37,33 @@ pub enum InputLinearisation {
 /// terms' size, max(max|Φ̃_ij|, max|G_ij|): the sum has then cancelled to rounding noise.
 pub const SINGULAR_PIVOT_RATIO: f64 = 1e-12;
 
-/// The FLOP controller of thesis eq 84 for a generated plant `P`; monomorphised per
-/// plant, and allocation-free in [`FlopController::control`].
+/// Which law the cost calls for, with what it precomputes.
+#[derive(Clone, Debug)]
+enum Law<const N: usize, const M: usize> {
+    /// Eq 84.
+    Plain {
+        /// R⁻¹Bᵀ.
+        gain: SMatrix<f64, M, N>,
+    },
+    /// Eq 97.
+    StateDerivative {
+        /// I − S B R₁⁻¹ Bᵀ, with R₁ = R + BᵀSB.
+        t: SMatrix<f64, N, N>,
+        /// S (I − B R₁⁻¹ Bᵀ S).
+        w: SMatrix<f64, N, N>,
+        /// R₁⁻¹ Bᵀ.
+        r1_inv_bt: SMatrix<f64, M, N>,
+    },
+    /// Eq 108-110.
+    InputPenalty {
+        /// Newton settings.
+        settings: NewtonSettings,
+    },
+}
+
+/// The FLOP controller for a generated plant `P` (thesis eq 84, eq 97, eq 108-110, as
+/// the cost requires); monomorphised per plant, and allocation-free in
+/// [`FlopController::control`].
 ///
 /// # Example
 /// ```
@@ -65,12 +94,18 @@ pub struct FlopController<P, const N: usize, const M: usize> {
     u_target: SVector<f64, M>,
     b: SMatrix<f64, N, M>,
     input_jacobian: SMatrix<f64, N, N>,
-    /// R⁻¹Bᵀ, precomputed.
-    gain: SMatrix<f64, M, N>,
+    /// C − 𝒜 x_T: d(x) = φ(x) + 𝒜 x + this.
+    offset: SVector<f64, N>,
+    law: Law<N, M>,
+    /// The last input, the warm start of the input-penalty law's Newton iteration.
+    last_input: SVector<f64, M>,
+    /// How the last input-penalty solve went.
+    last_report: Option<SolveReport>,
 }
 
 impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
-    /// A controller with G = −I/Δτ and h(x)·u linearised at the target.
+    /// A controller with G = −I/Δτ and h(x)·u linearised at the target; the law follows
+    /// from the cost: eq 84, eq 97 when S ≠ 0, eq 108-110 when the plant has g(u).
     pub fn new(plant: P, cost: CostSpec<N, M>) -> Result<Self, FlopError> {
         Self::with_linearisation(plant, cost, InputLinearisation::AtTarget)
     }
@@ -82,18 +117,12 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         linearisation: InputLinearisation,
     ) -> Result<Self, FlopError> {
         check_cost(&cost)?;
-        if cost.s.iter().any(|&v| v != 0.0) {
+        let has_s = cost.s.iter().any(|&v| v != 0.0);
+        if has_s && P::HAS_INPUT_PENALTY {
             return Err(FlopError::UnsupportedCost {
-                law: "eq 84 law",
-                term: "a non-zero S",
-                hint: "set S to zero; the S-weighted law (eq 94-97) is a separate controller",
-            });
-        }
-        if P::HAS_INPUT_PENALTY {
-            return Err(FlopError::UnsupportedCost {
-                law: "eq 84 law",
-                term: "an input penalty g(u)",
-                hint: "the input-penalty law (eq 108-110) is a separate controller",
+                law: "input-penalty law (eq 108-110)",
+                term: "a non-zero S together with g(u)",
+                hint: "use S or an input penalty, not both",
             });
         }
         let x_t = cost.target;
@@ -103,16 +132,35 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
             InputLinearisation::Constant => SMatrix::zeros(),
         };
         let r_inv = linalg::spd_inverse(&cost.r).ok_or(FlopError::NotPositiveDefinite)?;
-        let gain = r_inv * b.transpose();
+        let law = if P::HAS_INPUT_PENALTY {
+            Law::InputPenalty {
+                settings: NewtonSettings::default(),
+            }
+        } else if has_s {
+            // R₁ = R + BᵀSB is positive definite (R ≻ 0, S ⪰ 0).
+            let r1 = cost.r + b.transpose() * cost.s * b;
+            let r1_inv = linalg::spd_inverse(&r1).ok_or(FlopError::NotPositiveDefinite)?;
+            let r1_inv_bt = r1_inv * b.transpose();
+            let t = SMatrix::identity() - cost.s * b * r1_inv_bt;
+            let w = cost.s * (SMatrix::identity() - b * r1_inv_bt * cost.s);
+            Law::StateDerivative { t, w, r1_inv_bt }
+        } else {
+            Law::Plain {
+                gain: r_inv * b.transpose(),
+            }
+        };
         Ok(Self {
             g: -SMatrix::identity() / cost.dtau,
+            offset: plant.offset() - input_jacobian * x_t,
             plant,
             cost,
             linearisation,
             u_target,
             b,
             input_jacobian,
-            gain,
+            law,
+            last_input: u_target,
+            last_report: None,
         })
     }
 
@@ -124,6 +172,11 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// B = h(x_T).
     pub fn input_matrix(&self) -> &SMatrix<f64, N, M> {
         &self.b
+    }
+
+    /// 𝒜 = ∂(h(x)u)/∂x at (x_T, u_T), or zero with [`InputLinearisation::Constant`].
+    pub fn input_jacobian(&self) -> &SMatrix<f64, N, N> {
+        &self.input_jacobian
     }
 
     /// G of the closure λ̇ = Gλ.
@@ -146,6 +199,18 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         self.linearisation
     }
 
+    /// How the last input-penalty solve went (`None` for the other laws).
+    pub fn last_solve(&self) -> Option<SolveReport> {
+        self.last_report
+    }
+
+    /// Sets the Newton iteration of the input-penalty law (no effect on the others).
+    pub fn set_newton_settings(&mut self, new: NewtonSettings) {
+        if let Law::InputPenalty { settings } = &mut self.law {
+            *settings = new;
+        }
+    }
+
     /// A controller whose G = −(Q P⁻¹ + Aᵀ) makes it exactly LQR on the linearisation at
     /// the target (P the Riccati solution), while g(x) still acts away from it.
     pub fn lqr_matched(plant: P, cost: CostSpec<N, M>) -> Result<Self, FlopError> {
@@ -166,15 +231,17 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         Ok(())
     }
 
-    /// The costate λ = (Φ̃(x)ᵀ + G)⁻¹ (Q (x − x_T) + γ(x)) of the law.
-    pub fn costate(&self, x: &SVector<f64, N>) -> Result<SVector<f64, N>, FlopError> {
-        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(FlopError::NonFiniteState { index, value });
-        }
-        let eval = self.plant.fused(x);
-        let rhs = self.cost.q * (x - self.cost.target) + eval.penalty_gradient;
-        let phi = eval.phi_jacobian + self.input_jacobian;
-        let system = phi.transpose() + self.g;
+    /// d(x) = φ(x) + 𝒜 (x − x_T) + C: the input-free part of the linearised ẋ.
+    pub fn input_free_rate(&self, x: &SVector<f64, N>, drift: &SVector<f64, N>) -> SVector<f64, N> {
+        drift + self.input_jacobian * x + self.offset
+    }
+
+    fn solve_costate(
+        &self,
+        system: SMatrix<f64, N, N>,
+        rhs: SVector<f64, N>,
+        phi: &SMatrix<f64, N, N>,
+    ) -> Result<SVector<f64, N>, FlopError> {
         let scale = phi.amax().max(self.g.amax());
         let (lambda, min_pivot) = linalg::solve(system, rhs);
         let pivot_ratio = if scale > 0.0 { min_pivot / scale } else { 0.0 };
@@ -188,11 +255,68 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         }
     }
 
-    /// The FLOP input at state `x` (thesis eq 84).
-    pub fn control(&self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
-        let lambda = self.costate(x)?;
-        let u = self.u_target + self.gain * lambda;
+    /// The costate λ of the law at `x`, and the plant's fused evaluation there.
+    fn costate_and_eval(
+        &self,
+        x: &SVector<f64, N>,
+    ) -> Result<(SVector<f64, N>, crate::plant::FusedEval<N, M>), FlopError> {
+        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(FlopError::NonFiniteState { index, value });
+        }
+        let eval = self.plant.fused(x);
+        let rhs = self.cost.q * (x - self.cost.target) + eval.penalty_gradient;
+        let phi = eval.phi_jacobian + self.input_jacobian;
+        let lambda = match &self.law {
+            Law::Plain { .. } | Law::InputPenalty { .. } => {
+                self.solve_costate(phi.transpose() + self.g, rhs, &phi)?
+            }
+            Law::StateDerivative { t, w, .. } => {
+                let z = self.input_free_rate(x, &eval.drift) + self.b * self.u_target;
+                let system = phi.transpose() * t + self.g;
+                self.solve_costate(system, rhs + phi.transpose() * (w * z), &phi)?
+            }
+        };
+        Ok((lambda, eval))
+    }
+
+    /// The costate λ of the law at `x`: (Φ̃ᵀ + G) λ = Q (x − x_T) + γ(x) for eq 84 and
+    /// eq 108-110; [Φ̃ᵀ (I − S B R₁⁻¹ Bᵀ) + G] λ = Q (x − x_T) + γ(x) + Φ̃ᵀ S (I − B R₁⁻¹
+    /// Bᵀ S)(d(x) + B u_T) for eq 97.
+    pub fn costate(&self, x: &SVector<f64, N>) -> Result<SVector<f64, N>, FlopError> {
+        self.costate_and_eval(x).map(|(l, _)| l)
+    }
+
+    /// The FLOP input at state `x`. The input-penalty law starts its Newton iteration
+    /// from the previous input, hence `&mut self`.
+    pub fn control(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
+        let (lambda, eval) = self.costate_and_eval(x)?;
+        let u = match &self.law {
+            Law::Plain { gain } => self.u_target + gain * lambda,
+            Law::StateDerivative { r1_inv_bt, .. } => {
+                let z = self.input_free_rate(x, &eval.drift) + self.b * self.u_target;
+                self.u_target + r1_inv_bt * (lambda - self.cost.s * z)
+            }
+            Law::InputPenalty { settings } => {
+                let pull = self.b.transpose() * lambda;
+                let start = if self.last_input.iter().all(|v| v.is_finite()) {
+                    self.last_input
+                } else {
+                    self.u_target
+                };
+                let (u, report) = minimise_input(
+                    &self.plant,
+                    &self.cost.r,
+                    &self.u_target,
+                    &pull,
+                    start,
+                    settings,
+                );
+                self.last_report = Some(report);
+                u?
+            }
+        };
         if u.iter().all(|v| v.is_finite()) {
+            self.last_input = u;
             Ok(u)
         } else {
             Err(FlopError::NonFiniteOutput)

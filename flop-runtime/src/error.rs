@@ -81,6 +81,14 @@ pub enum FlopError {
         /// ‖residual‖ over the size of its terms.
         relative_residual: f64,
     },
+    /// The input-penalty law's Newton iteration did not converge.
+    #[error("the input-penalty law did not converge: |grad| = {gradient_norm:e} after {iterations} iterations")]
+    InputSolveFailed {
+        /// Steps taken.
+        iterations: usize,
+        /// ‖∇Ψ‖∞ at the last iterate.
+        gradient_norm: f64,
+    },
     /// The law produced NaN or an infinity (for example from an overflowing plant).
     #[error("the control law produced a non-finite input")]
     NonFiniteOutput,

@@ -17,6 +17,7 @@ pub mod dsl {}
 
 pub mod controller;
 pub mod error;
+pub mod input_solve;
 pub mod linalg;
 pub mod lqr;
 pub mod plant;

@@ -56,6 +56,45 @@ pub fn solve<const N: usize>(
     (b, lo)
 }
 
+/// Solves `a · y = b` for symmetric positive definite `a` by a Cholesky factorisation on
+/// the stack; `None` if `a` is not (numerically) positive definite.
+pub fn cholesky_solve<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    let mut l = SMatrix::<f64, N, N>::zeros();
+    for i in 0..N {
+        for j in 0..=i {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            if i == j {
+                if !(s > 0.0) {
+                    return None;
+                }
+                l[(i, i)] = s.sqrt();
+            } else {
+                l[(i, j)] = s / l[(j, j)];
+            }
+        }
+    }
+    let mut y = *b;
+    for i in 0..N {
+        for k in 0..i {
+            y[i] -= l[(i, k)] * y[k];
+        }
+        y[i] /= l[(i, i)];
+    }
+    for i in (0..N).rev() {
+        for k in i + 1..N {
+            y[i] -= l[(k, i)] * y[k];
+        }
+        y[i] /= l[(i, i)];
+    }
+    y.iter().all(|v| v.is_finite()).then_some(y)
+}
+
 fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> DMatrix<f64> {
     DMatrix::from_fn(R, C, |i, j| m[(i, j)])
 }
@@ -111,6 +150,15 @@ mod tests {
         let a = SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 4.0);
         let (_, pivot) = solve(a, SVector::<f64, 2>::new(1.0, 1.0));
         assert!(pivot < 1e-15);
+    }
+
+    #[test]
+    fn cholesky_solves_and_rejects() {
+        let a = SMatrix::<f64, 2, 2>::new(4.0, 1.0, 1.0, 3.0);
+        let y = SVector::<f64, 2>::new(0.5, -1.0);
+        let sol = cholesky_solve(&a, &(a * y)).unwrap();
+        assert!((sol - y).amax() < 1e-15);
+        assert!(cholesky_solve(&SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 1.0), &y).is_none());
     }
 
     #[test]

@@ -66,7 +66,7 @@ fn scalar_flop_with_g0_is_lqr() {
         let plant = Linear {
             params: LinearParams { a, b },
         };
-        let flop = FlopController::new(plant, linear_cost(q, r, -1.0 / g0)).unwrap();
+        let mut flop = FlopController::new(plant, linear_cost(q, r, -1.0 / g0)).unwrap();
         let k = scalar_lqr_gain(a, b, q, r).unwrap();
         for x in [-3.0, -0.5, 0.25, 2.0] {
             let u = flop.control(&SVector::from([x])).unwrap()[0];
@@ -104,7 +104,7 @@ fn check_residuals<P: Plant<N, M> + Copy, const N: usize, const M: usize>(
     cost: CostSpec<N, M>,
     sample: impl Fn(&mut StdRng) -> SVector<f64, N>,
 ) {
-    let flop = FlopController::new(plant, cost).unwrap();
+    let mut flop = FlopController::new(plant, cost).unwrap();
     let b = plant.input_matrix(&cost.target);
     let a_lin = plant.input_jacobian(&cost.target, flop.target_input());
     let mut rng = StdRng::seed_from_u64(7);
@@ -150,7 +150,7 @@ fn flop_law_residuals_on_the_scalar_plant() {
 
 #[test]
 fn target_input_holds_the_target() {
-    let flop = FlopController::new(ScalarTanh::default(), ScalarTanh::default_cost()).unwrap();
+    let mut flop = FlopController::new(ScalarTanh::default(), ScalarTanh::default_cost()).unwrap();
     assert!((flop.target_input()[0] + 1f64.tanh()).abs() < 1e-15);
     let u = flop.control(&SVector::from([1.0])).unwrap();
     assert!(
@@ -164,8 +164,8 @@ fn the_cartpole_input_linearisation_is_used_by_default() {
     let mut cost = CartPole::default_cost();
     cost.s = SMatrix::zeros();
     let plant = CartPole::default();
-    let at_target = FlopController::new(plant, cost).unwrap();
-    let constant =
+    let mut at_target = FlopController::new(plant, cost).unwrap();
+    let mut constant =
         FlopController::with_linearisation(plant, cost, InputLinearisation::Constant).unwrap();
     // u_T = 0 for the upright cart-pole, so 𝒜 = ∂(h u)/∂x at (x_T, u_T) vanishes and
     // both choices agree; away from u_T = 0 they would not.
@@ -223,10 +223,10 @@ fn invalid_tuning_is_a_typed_error() {
     ));
     assert!(matches!(
         err(CostSpec {
-            s: SMatrix::from([[1.0]]),
+            s: SMatrix::from([[-1.0]]),
             ..base
         }),
-        FlopError::UnsupportedCost { .. }
+        FlopError::NotPositiveSemiDefinite { matrix: "S", .. }
     ));
 
     let two = Drifting::default_cost();
@@ -239,8 +239,13 @@ fn invalid_tuning_is_a_typed_error() {
         FlopController::new(Drifting::default(), asym).unwrap_err(),
         FlopError::NotSymmetric { matrix: "Q", .. }
     ));
+    // S together with g(u) is not a law of the thesis.
+    let both = CostSpec {
+        s: SMatrix::from([[1.0]]),
+        ..Penalised::default_cost()
+    };
     assert!(matches!(
-        FlopController::new(Penalised::default(), Penalised::default_cost()).unwrap_err(),
+        FlopController::new(Penalised::default(), both).unwrap_err(),
         FlopError::UnsupportedCost { .. }
     ));
 }
@@ -256,7 +261,7 @@ fn unreachable_target_is_a_typed_error() {
 
 #[test]
 fn bad_states_are_typed_errors_not_nans() {
-    let flop = FlopController::new(ScalarTanh::default(), ScalarTanh::default_cost()).unwrap();
+    let mut flop = FlopController::new(ScalarTanh::default(), ScalarTanh::default_cost()).unwrap();
     assert!(matches!(
         flop.control(&SVector::from([f64::NAN])),
         Err(FlopError::NonFiniteState { index: 0, .. })
@@ -282,7 +287,7 @@ fn singular_system_matrix_is_a_typed_error() {
     let plant = Linear {
         params: LinearParams { a: 2.0, b: 1.0 },
     };
-    let flop = FlopController::new(plant, linear_cost(1.0, 1.0, 0.5)).unwrap();
+    let mut flop = FlopController::new(plant, linear_cost(1.0, 1.0, 0.5)).unwrap();
     let e = flop.control(&SVector::from([1.0])).unwrap_err();
     assert!(
         matches!(e, FlopError::SingularSystem { pivot_ratio } if pivot_ratio == 0.0),
@@ -295,7 +300,7 @@ fn singular_system_matrix_is_a_typed_error() {
             b: 1.0,
         },
     };
-    let flop = FlopController::new(plant, linear_cost(1.0, 1.0, 0.5)).unwrap();
+    let mut flop = FlopController::new(plant, linear_cost(1.0, 1.0, 0.5)).unwrap();
     let e = flop.control(&SVector::from([1.0])).unwrap_err();
     assert!(
         matches!(e, FlopError::SingularSystem { pivot_ratio } if pivot_ratio > 0.0 && pivot_ratio < 1e-12),
@@ -308,7 +313,7 @@ fn singular_system_matrix_is_a_typed_error() {
             b: 1.0,
         },
     };
-    let flop = FlopController::new(plant, linear_cost(1.0, 1.0, 0.5)).unwrap();
+    let mut flop = FlopController::new(plant, linear_cost(1.0, 1.0, 0.5)).unwrap();
     assert!(flop.control(&SVector::from([1.0])).is_ok());
 }
 

@@ -156,7 +156,7 @@ fn flop_matches_lqr<const N: usize, const M: usize>(rng: &mut StdRng) -> f64 {
         dtau: 0.1,
     };
     let design = lqr_design(&plant, &cost).unwrap();
-    let flop = FlopController::lqr_matched(plant, cost).unwrap();
+    let mut flop = FlopController::lqr_matched(plant, cost).unwrap();
     // FLOP's gain, column by column: u(e_j) = −K e_j.
     let mut worst = 0.0f64;
     for j in 0..N {

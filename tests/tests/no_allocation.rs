@@ -52,7 +52,9 @@ fn control_and_simulation_steps_do_not_allocate() {
     let plant = CartPole::default();
     let mut cost = CartPole::default_cost();
     cost.s = SMatrix::zeros();
-    let flop = FlopController::new(plant, cost).unwrap();
+    let mut flop = FlopController::new(plant, cost).unwrap();
+    // The S-weighted law (eq 97) with the model's own S.
+    let mut flop_s = FlopController::new(plant, CartPole::default_cost()).unwrap();
     let states: Vec<SVector<f64, 4>> = (0..100)
         .map(|k| SVector::from([0.01 * k as f64, 0.5 - 0.01 * k as f64, 0.1, -0.2]))
         .collect();
@@ -60,11 +62,16 @@ fn control_and_simulation_steps_do_not_allocate() {
     let n = allocations_during(|| {
         for x in &states {
             let u = flop.control(x).unwrap();
+            let u_s = flop_s.control(x).unwrap();
+            sink += u_s[0];
             let fused = plant.fused(x);
             let (next, dj) = step(&plant, Integrator::Rk4, 1e-3, x, &u, &|s| plant.penalty(s));
             sink += u[0] + fused.drift[2] + next[1] + dj;
         }
     });
     assert!(sink.is_finite());
-    assert_eq!(n, 0, "{n} allocations in 100 control and simulation steps");
+    assert_eq!(
+        n, 0,
+        "{n} allocations in 100 steps of each law and of the simulation"
+    );
 }
