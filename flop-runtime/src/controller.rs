@@ -31,34 +31,70 @@ pub enum InputLinearisation {
     AtTarget,
     /// h(x)·u ≈ B u: Φ̃ = Φ. Exact when h is constant.
     Constant,
+    /// Re-linearised at every step about the current state x̄ and the last input ū
+    /// (thesis eq 149-150): B̄ = h(x̄), Ā = ∂(h(x)ū)/∂x at (x̄, ū), Φ̃ = Φ + Ā.
+    EveryStep,
+}
+
+/// The linearisation of h(x)·u the law uses at one state: ẋ ≈ d + B u, Φ̃ = Φ + A.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalModel<const N: usize, const M: usize> {
+    /// The input matrix B.
+    pub b: SMatrix<f64, N, M>,
+    /// The input Jacobian A = ∂(h(x)u)/∂x at the linearisation point.
+    pub a: SMatrix<f64, N, N>,
+    /// The input-free rate d = φ(x) + A (x − x̄) + C, x̄ the linearisation point.
+    pub d: SVector<f64, N>,
+}
+
+/// The matrices of the S-weighted law for one B, with R₁ = R + BᵀSB.
+#[derive(Clone, Copy, Debug)]
+struct STerms<const N: usize, const M: usize> {
+    /// I − S B R₁⁻¹ Bᵀ.
+    t: SMatrix<f64, N, N>,
+    /// S (I − B R₁⁻¹ Bᵀ S).
+    w: SMatrix<f64, N, N>,
+    /// R₁⁻¹ Bᵀ.
+    r1_inv_bt: SMatrix<f64, M, N>,
+}
+
+impl<const N: usize, const M: usize> STerms<N, M> {
+    /// On the stack, so that re-linearising every step allocates nothing. R₁ is
+    /// positive definite (R ≻ 0, S ⪰ 0).
+    fn new(
+        b: &SMatrix<f64, N, M>,
+        s: &SMatrix<f64, N, N>,
+        r: &SMatrix<f64, M, M>,
+    ) -> Result<Self, FlopError> {
+        let r1 = r + b.transpose() * s * b;
+        let bt = b.transpose();
+        let mut r1_inv_bt = SMatrix::<f64, M, N>::zeros();
+        for j in 0..N {
+            let col = linalg::cholesky_solve(&r1, &bt.column(j).into_owned())
+                .ok_or(FlopError::NotPositiveDefinite)?;
+            r1_inv_bt.set_column(j, &col);
+        }
+        Ok(Self {
+            t: SMatrix::identity() - s * b * r1_inv_bt,
+            w: s * (SMatrix::identity() - b * r1_inv_bt * s),
+            r1_inv_bt,
+        })
+    }
 }
 
 /// Φ̃ᵀ + G counts as singular when its smallest |pivot| is below this fraction of its
 /// terms' size, max(max|Φ̃_ij|, max|G_ij|): the sum has then cancelled to rounding noise.
 pub const SINGULAR_PIVOT_RATIO: f64 = 1e-12;
 
-/// Which law the cost calls for, with what it precomputes.
-#[derive(Clone, Debug)]
+/// Which law the cost calls for.
+#[derive(Clone, Copy, Debug)]
 enum Law<const N: usize, const M: usize> {
     /// Eq 84.
-    Plain {
-        /// R⁻¹Bᵀ.
-        gain: SMatrix<f64, M, N>,
-    },
-    /// Eq 97.
-    StateDerivative {
-        /// I − S B R₁⁻¹ Bᵀ, with R₁ = R + BᵀSB.
-        t: SMatrix<f64, N, N>,
-        /// S (I − B R₁⁻¹ Bᵀ S).
-        w: SMatrix<f64, N, N>,
-        /// R₁⁻¹ Bᵀ.
-        r1_inv_bt: SMatrix<f64, M, N>,
-    },
+    Plain,
+    /// Eq 97, with its matrices for the fixed B (unused when re-linearising).
+    StateDerivative(STerms<N, M>),
     /// Eq 108-110.
-    InputPenalty {
-        /// Newton settings.
-        settings: NewtonSettings,
-    },
+    InputPenalty(NewtonSettings),
 }
 
 /// The FLOP controller for a generated plant `P` (thesis eq 84, eq 97, eq 108-110, as
@@ -94,8 +130,10 @@ pub struct FlopController<P, const N: usize, const M: usize> {
     u_target: SVector<f64, M>,
     b: SMatrix<f64, N, M>,
     input_jacobian: SMatrix<f64, N, N>,
-    /// C − 𝒜 x_T: d(x) = φ(x) + 𝒜 x + this.
+    /// C − 𝒜 x_T: d(x) = φ(x) + 𝒜 x + this, for the fixed linearisations.
     offset: SVector<f64, N>,
+    /// R⁻¹.
+    r_inv: SMatrix<f64, M, M>,
     law: Law<N, M>,
     /// The last input, the warm start of the input-penalty law's Newton iteration.
     last_input: SVector<f64, M>,
@@ -129,29 +167,20 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         let (u_target, b) = crate::lqr::target_input(&plant, &x_t)?;
         let input_jacobian = match linearisation {
             InputLinearisation::AtTarget => plant.input_jacobian(&x_t, &u_target),
-            InputLinearisation::Constant => SMatrix::zeros(),
+            InputLinearisation::Constant | InputLinearisation::EveryStep => SMatrix::zeros(),
         };
         let r_inv = linalg::spd_inverse(&cost.r).ok_or(FlopError::NotPositiveDefinite)?;
         let law = if P::HAS_INPUT_PENALTY {
-            Law::InputPenalty {
-                settings: NewtonSettings::default(),
-            }
+            Law::InputPenalty(NewtonSettings::default())
         } else if has_s {
-            // R₁ = R + BᵀSB is positive definite (R ≻ 0, S ⪰ 0).
-            let r1 = cost.r + b.transpose() * cost.s * b;
-            let r1_inv = linalg::spd_inverse(&r1).ok_or(FlopError::NotPositiveDefinite)?;
-            let r1_inv_bt = r1_inv * b.transpose();
-            let t = SMatrix::identity() - cost.s * b * r1_inv_bt;
-            let w = cost.s * (SMatrix::identity() - b * r1_inv_bt * cost.s);
-            Law::StateDerivative { t, w, r1_inv_bt }
+            Law::StateDerivative(STerms::new(&b, &cost.s, &cost.r)?)
         } else {
-            Law::Plain {
-                gain: r_inv * b.transpose(),
-            }
+            Law::Plain
         };
         Ok(Self {
             g: -SMatrix::identity() / cost.dtau,
             offset: plant.offset() - input_jacobian * x_t,
+            r_inv,
             plant,
             cost,
             linearisation,
@@ -199,6 +228,12 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         self.linearisation
     }
 
+    /// The last input computed (u_T before the first step): the warm start of the
+    /// input-penalty law and the re-linearisation point ū.
+    pub fn last_input(&self) -> &SVector<f64, M> {
+        &self.last_input
+    }
+
     /// How the last input-penalty solve went (`None` for the other laws).
     pub fn last_solve(&self) -> Option<SolveReport> {
         self.last_report
@@ -206,7 +241,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
 
     /// Sets the Newton iteration of the input-penalty law (no effect on the others).
     pub fn set_newton_settings(&mut self, new: NewtonSettings) {
-        if let Law::InputPenalty { settings } = &mut self.law {
+        if let Law::InputPenalty(settings) = &mut self.law {
             *settings = new;
         }
     }
@@ -231,9 +266,38 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         Ok(())
     }
 
-    /// d(x) = φ(x) + 𝒜 (x − x_T) + C: the input-free part of the linearised ẋ.
-    pub fn input_free_rate(&self, x: &SVector<f64, N>, drift: &SVector<f64, N>) -> SVector<f64, N> {
-        drift + self.input_jacobian * x + self.offset
+    /// The linearisation of h(x)·u the law uses at `x`, given φ(x) and h(x) there.
+    fn local(
+        &self,
+        x: &SVector<f64, N>,
+        drift: &SVector<f64, N>,
+        h: &SMatrix<f64, N, M>,
+    ) -> LocalModel<N, M> {
+        match self.linearisation {
+            InputLinearisation::EveryStep => {
+                let u_bar = if self.last_input.iter().all(|v| v.is_finite()) {
+                    self.last_input
+                } else {
+                    self.u_target
+                };
+                LocalModel {
+                    b: *h,
+                    a: self.plant.input_jacobian(x, &u_bar),
+                    d: drift + self.plant.offset(),
+                }
+            }
+            _ => LocalModel {
+                b: self.b,
+                a: self.input_jacobian,
+                d: drift + self.input_jacobian * x + self.offset,
+            },
+        }
+    }
+
+    /// The linearisation the law uses at `x` (B, A and d of [`LocalModel`]): fixed at
+    /// the target, or re-made from the current state and the last input.
+    pub fn local_model(&self, x: &SVector<f64, N>) -> LocalModel<N, M> {
+        self.local(x, &self.plant.drift(x), &self.plant.input_matrix(x))
     }
 
     fn solve_costate(
@@ -255,49 +319,64 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         }
     }
 
-    /// The costate λ of the law at `x`, and the plant's fused evaluation there.
-    fn costate_and_eval(
+    /// The S-weighted law's matrices for the B in use.
+    fn s_terms(
+        &self,
+        local: &LocalModel<N, M>,
+        fixed: &STerms<N, M>,
+    ) -> Result<STerms<N, M>, FlopError> {
+        match self.linearisation {
+            InputLinearisation::EveryStep => STerms::new(&local.b, &self.cost.s, &self.cost.r),
+            _ => Ok(*fixed),
+        }
+    }
+
+    /// The costate λ, with the local model it was computed on.
+    fn costate_and_local(
         &self,
         x: &SVector<f64, N>,
-    ) -> Result<(SVector<f64, N>, crate::plant::FusedEval<N, M>), FlopError> {
+    ) -> Result<(SVector<f64, N>, LocalModel<N, M>), FlopError> {
         if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(FlopError::NonFiniteState { index, value });
         }
         let eval = self.plant.fused(x);
+        let local = self.local(x, &eval.drift, &eval.input_matrix);
         let rhs = self.cost.q * (x - self.cost.target) + eval.penalty_gradient;
-        let phi = eval.phi_jacobian + self.input_jacobian;
+        let phi = eval.phi_jacobian + local.a;
         let lambda = match &self.law {
-            Law::Plain { .. } | Law::InputPenalty { .. } => {
+            Law::Plain | Law::InputPenalty(_) => {
                 self.solve_costate(phi.transpose() + self.g, rhs, &phi)?
             }
-            Law::StateDerivative { t, w, .. } => {
-                let z = self.input_free_rate(x, &eval.drift) + self.b * self.u_target;
-                let system = phi.transpose() * t + self.g;
-                self.solve_costate(system, rhs + phi.transpose() * (w * z), &phi)?
+            Law::StateDerivative(fixed) => {
+                let terms = self.s_terms(&local, fixed)?;
+                let z = local.d + local.b * self.u_target;
+                let system = phi.transpose() * terms.t + self.g;
+                self.solve_costate(system, rhs + phi.transpose() * (terms.w * z), &phi)?
             }
         };
-        Ok((lambda, eval))
+        Ok((lambda, local))
     }
 
     /// The costate λ of the law at `x`: (Φ̃ᵀ + G) λ = Q (x − x_T) + γ(x) for eq 84 and
     /// eq 108-110; [Φ̃ᵀ (I − S B R₁⁻¹ Bᵀ) + G] λ = Q (x − x_T) + γ(x) + Φ̃ᵀ S (I − B R₁⁻¹
     /// Bᵀ S)(d(x) + B u_T) for eq 97.
     pub fn costate(&self, x: &SVector<f64, N>) -> Result<SVector<f64, N>, FlopError> {
-        self.costate_and_eval(x).map(|(l, _)| l)
+        self.costate_and_local(x).map(|(l, _)| l)
     }
 
     /// The FLOP input at state `x`. The input-penalty law starts its Newton iteration
-    /// from the previous input, hence `&mut self`.
+    /// from the previous input, and re-linearisation uses it too, hence `&mut self`.
     pub fn control(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
-        let (lambda, eval) = self.costate_and_eval(x)?;
+        let (lambda, local) = self.costate_and_local(x)?;
         let u = match &self.law {
-            Law::Plain { gain } => self.u_target + gain * lambda,
-            Law::StateDerivative { r1_inv_bt, .. } => {
-                let z = self.input_free_rate(x, &eval.drift) + self.b * self.u_target;
-                self.u_target + r1_inv_bt * (lambda - self.cost.s * z)
+            Law::Plain => self.u_target + self.r_inv * (local.b.transpose() * lambda),
+            Law::StateDerivative(fixed) => {
+                let terms = self.s_terms(&local, fixed)?;
+                let z = local.d + local.b * self.u_target;
+                self.u_target + terms.r1_inv_bt * (lambda - self.cost.s * z)
             }
-            Law::InputPenalty { settings } => {
-                let pull = self.b.transpose() * lambda;
+            Law::InputPenalty(settings) => {
+                let pull = local.b.transpose() * lambda;
                 let start = if self.last_input.iter().all(|v| v.is_finite()) {
                     self.last_input
                 } else {
@@ -321,6 +400,13 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         } else {
             Err(FlopError::NonFiniteOutput)
         }
+    }
+
+    /// Forgets the last input (the warm start and re-linearisation point): the next
+    /// step starts from u_T.
+    pub fn reset(&mut self) {
+        self.last_input = self.u_target;
+        self.last_report = None;
     }
 }
 

@@ -25,7 +25,7 @@ pub mod riccati;
 pub mod sim;
 pub mod validate;
 
-pub use controller::{Controller, FlopController, InputLinearisation};
+pub use controller::{Controller, FlopController, InputLinearisation, LocalModel};
 pub use error::FlopError;
 pub use flop_macros::plant;
 pub use lqr::{lqr_design, LinearFeedback, LqrDesign};

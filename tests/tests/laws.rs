@@ -2,6 +2,7 @@
 //! the stationarity equations they solve.
 
 use flop_runtime::input_solve::NewtonSettings;
+use flop_runtime::InputLinearisation;
 use flop_runtime::{
     plant, simulate, CostSpec, FlopController, FlopError, Plant, SMatrix, SVector, SimConfig,
 };
@@ -37,7 +38,7 @@ fn s_weighted_law_solves_its_stationarity_equations() {
             (Err(FlopError::SingularSystem { .. }), _) => continue,
             (Err(e), _) | (_, Err(e)) => panic!("{e}"),
         };
-        let d = flop.input_free_rate(&x, &plant.drift(&x));
+        let d = flop.local_model(&x).d;
         let xdot = d + b * u;
         let phi = plant.drift_jacobian(&x) + a_lin;
         let e = x - cost.target;
@@ -246,4 +247,92 @@ impl Plant<2, 1> for Unlimited {
             penalty_gradient: SVector::zeros(),
         }
     }
+}
+
+#[test]
+fn relinearisation_matches_finite_differences_of_the_plant() {
+    // Eq 149-150: B̄ = h(x̄), Ā = ∂(h(x)ū)/∂x at (x̄, ū), here x̄ = x and ū the last input.
+    let plant = CartPole::default();
+    let mut flop = FlopController::with_linearisation(
+        plant,
+        CartPole::default_cost(),
+        InputLinearisation::EveryStep,
+    )
+    .unwrap();
+    let mut rng = StdRng::seed_from_u64(21);
+    let mut checked = 0;
+    for _ in 0..200 {
+        let x = random_cartpole_state(&mut rng);
+        let local = flop.local_model(&x);
+        let u_bar = *flop.last_input();
+        let h = 1e-6;
+        for k in 0..4 {
+            let (mut p, mut m) = (x, x);
+            p[k] += h;
+            m[k] -= h;
+            let hu = |s: &SVector<f64, 4>| {
+                plant.dynamics(s, &u_bar) - plant.dynamics(s, &SVector::zeros())
+            };
+            let col = (hu(&p) - hu(&m)) / (2.0 * h);
+            assert!(
+                (col - local.a.column(k)).amax() <= 1e-6 * col.amax().max(1.0),
+                "Ā column {k} at {x}"
+            );
+        }
+        let du = (plant.dynamics(&x, &(u_bar + SVector::from([h])))
+            - plant.dynamics(&x, &(u_bar - SVector::from([h]))))
+            / (2.0 * h);
+        assert!(
+            (du - local.b.column(0)).amax() <= 1e-6 * du.amax().max(1.0),
+            "B̄ at {x}"
+        );
+        // d = f(x, ū) − B̄ ū at the linearisation point.
+        let d = plant.dynamics(&x, &u_bar) - local.b * u_bar;
+        assert!((d - local.d).amax() <= 1e-12 * d.amax().max(1.0));
+        if flop.control(&x).is_ok() {
+            checked += 1;
+        }
+    }
+    assert!(checked > 150);
+}
+
+#[test]
+fn relinearised_s_law_solves_its_stationarity_equations() {
+    let plant = CartPole::default();
+    let cost = CartPole::default_cost();
+    let mut flop =
+        FlopController::with_linearisation(plant, cost, InputLinearisation::EveryStep).unwrap();
+    let mut rng = StdRng::seed_from_u64(4);
+    let (mut worst, mut checked) = (0.0f64, 0);
+    for _ in 0..1000 {
+        let x = random_cartpole_state(&mut rng);
+        let local = flop.local_model(&x);
+        let (lambda, u) = match (flop.costate(&x), flop.control(&x)) {
+            (Ok(l), Ok(u)) => (l, u),
+            (Err(FlopError::SingularSystem { .. }), _) => continue,
+            (Err(e), _) | (_, Err(e)) => panic!("{e}"),
+        };
+        let xdot = local.d + local.b * u;
+        let phi = plant.drift_jacobian(&x) + local.a;
+        let ru = cost.r * (u - flop.target_input());
+        let res_u = ru + local.b.transpose() * cost.s * xdot - local.b.transpose() * lambda;
+        let lhs = (phi.transpose() + flop.g()) * lambda;
+        let rhs = cost.q * (x - cost.target)
+            + plant.penalty_gradient(&x)
+            + phi.transpose() * cost.s * xdot;
+        worst = worst
+            .max(
+                res_u.amax()
+                    / ru.amax()
+                        .max((local.b.transpose() * lambda).amax())
+                        .max(1.0),
+            )
+            .max((lhs - rhs).amax() / lhs.amax().max(rhs.amax()).max(1.0));
+        checked += 1;
+    }
+    println!("re-linearised S-weighted law: {checked} states, worst residual {worst:e}");
+    assert!(
+        checked >= 900 && worst <= 1e-9,
+        "{checked} states, residual {worst:e}"
+    );
 }
