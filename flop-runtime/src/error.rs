@@ -89,6 +89,14 @@ pub enum FlopError {
         /// ‖∇Ψ‖∞ at the last iterate.
         gradient_norm: f64,
     },
+    /// An iterative choice of G did not converge.
+    #[error("{what} did not converge ({iterations} iterations)")]
+    NotConverged {
+        /// Which procedure.
+        what: &'static str,
+        /// Iterations taken.
+        iterations: usize,
+    },
     /// The law produced NaN or an infinity (for example from an overflowing plant).
     #[error("the control law produced a non-finite input")]
     NonFiniteOutput,

@@ -23,6 +23,7 @@ pub mod lqr;
 pub mod plant;
 pub mod riccati;
 pub mod sim;
+pub mod tuning;
 pub mod validate;
 
 pub use controller::{Controller, FlopController, InputLinearisation, LocalModel};
