@@ -25,6 +25,8 @@ pub struct PlantDef {
     pub states: Option<(Span, Vec<Ident>)>,
     /// `input { .. }`.
     pub inputs: Option<(Span, Vec<Ident>)>,
+    /// Inputs declared `name: actuator(k = ..)` (thesis eq 85-89).
+    pub actuators: Vec<ActuatorDef>,
     /// `dynamics { .. }`.
     pub dynamics: Option<(Span, Vec<DynStmt>)>,
     /// `cost { .. }`.
@@ -39,6 +41,16 @@ pub struct ParamDef {
     pub name: Ident,
     /// Its default, a constant expression.
     pub default: Expr,
+}
+
+/// An input declared as a first-order actuator, `thrust: actuator(k = 10.0)`: the
+/// input becomes a state driven by a new input `thrust_cmd`,
+/// der(thrust) = thrust_k · (thrust_cmd − thrust) (thrust_k a parameter, default k).
+pub struct ActuatorDef {
+    /// The input's name, which becomes the actuator state.
+    pub input: Ident,
+    /// The rate k > 0 [1/s].
+    pub k: Expr,
 }
 
 /// A statement of the `dynamics` block.
@@ -100,6 +112,50 @@ fn names(input: ParseStream) -> syn::Result<Vec<Ident>> {
     Ok(list.into_iter().collect())
 }
 
+/// `input { a, b: actuator(k = 10.0), .. }`.
+fn inputs(input: ParseStream) -> syn::Result<(Vec<Ident>, Vec<ActuatorDef>)> {
+    let content;
+    braced!(content in input);
+    let (mut list, mut actuators) = (Vec::new(), Vec::new());
+    while !content.is_empty() {
+        let name: Ident = content.parse()?;
+        if content.peek(Token![:]) {
+            content.parse::<Token![:]>()?;
+            let kind: Ident = content.parse()?;
+            if kind != "actuator" {
+                return Err(syn::Error::new(
+                    kind.span(),
+                    format!("expected `actuator(k = ..)`, as in `{name}: actuator(k = 10.0)`"),
+                ));
+            }
+            let args;
+            parenthesized!(args in content);
+            let key: Ident = args.parse()?;
+            if key != "k" {
+                return Err(syn::Error::new(
+                    key.span(),
+                    "an actuator takes its rate: `actuator(k = 10.0)`",
+                ));
+            }
+            args.parse::<Token![=]>()?;
+            let k: Expr = args.parse()?;
+            if !args.is_empty() {
+                return Err(args.error("an actuator takes one argument, `k = ..`"));
+            }
+            actuators.push(ActuatorDef {
+                input: name.clone(),
+                k,
+            });
+        }
+        list.push(name);
+        if content.is_empty() {
+            break;
+        }
+        content.parse::<Token![,]>()?;
+    }
+    Ok((list, actuators))
+}
+
 fn duplicate_section(span: Span, what: &str) -> syn::Error {
     syn::Error::new(
         span,
@@ -127,6 +183,7 @@ impl Parse for PlantDef {
             params: Vec::new(),
             states: None,
             inputs: None,
+            actuators: Vec::new(),
             dynamics: None,
             cost: None,
         };
@@ -160,17 +217,20 @@ impl Parse for PlantDef {
                         content.parse::<Token![,]>()?;
                     }
                 }
-                "state" | "input" => {
-                    let list = names(&body)?;
-                    let slot = if key == "state" {
-                        &mut def.states
-                    } else {
-                        &mut def.inputs
-                    };
-                    if slot.is_some() {
-                        return Err(duplicate_section(span, &key.to_string()));
+                "input" => {
+                    if def.inputs.is_some() {
+                        return Err(duplicate_section(span, "input"));
                     }
-                    *slot = Some((span, list));
+                    let (list, actuators) = inputs(&body)?;
+                    def.inputs = Some((span, list));
+                    def.actuators = actuators;
+                }
+                "state" => {
+                    let list = names(&body)?;
+                    if def.states.is_some() {
+                        return Err(duplicate_section(span, "state"));
+                    }
+                    def.states = Some((span, list));
                 }
                 "dynamics" => {
                     if def.dynamics.is_some() {

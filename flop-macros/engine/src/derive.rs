@@ -113,8 +113,9 @@ pub fn derive(model: &mut Model, errors: &mut Vec<syn::Error>) -> Derived {
                     term,
                     format!(
                         "the input `{u}` enters `der({s})` nonlinearly here; FLOP needs plants affine in their \
-                         inputs, f = φ(x) + h(x)·u + C. Rewrite the term so that `{u}` appears linearly, or make \
-                         `{u}` a state driven by a new input (an actuator, thesis eq 85-89)"
+                         inputs, f = φ(x) + h(x)·u + C. Rewrite the term so that `{u}` appears linearly, or declare \
+                         it an actuator, `input {{ {u}: actuator(k = 10.0) }}`, which makes it a state driven \
+                         by a new input `{u}_cmd` (thesis eq 85-89)"
                     ),
                 ));
             }

@@ -68,6 +68,16 @@ pub struct CostModel {
     pub input_penalty_text: Option<String>,
 }
 
+/// An input declared as an actuator, after lowering.
+struct Actuator {
+    /// Its state index.
+    state: usize,
+    /// The index of its command input.
+    input: usize,
+    /// The index of its rate parameter.
+    param: usize,
+}
+
 /// What a name stands for.
 #[derive(Clone, Copy)]
 enum Binding {
@@ -674,6 +684,15 @@ impl Lowerer<'_> {
     }
 }
 
+/// The size a matrix expression declares: entries of `diag(..)`, rows of `[[..]]`.
+fn matrix_size(e: &Expr) -> Option<usize> {
+    match e {
+        Expr::Call(c) => Some(c.args.len()),
+        Expr::Array(a) => Some(a.elems.len()),
+        _ => None,
+    }
+}
+
 fn dim_name(what: &str) -> &'static str {
     if what == "R" {
         "input"
@@ -767,6 +786,33 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
         }
         Some((_, s)) => s.clone(),
     };
+    // Actuators (thesis eq 85-89): the input becomes a state, driven by a new input
+    // `<name>_cmd` through der(name) = name_k · (name_cmd − name).
+    let (mut states, mut inputs) = (states, inputs);
+    let declared_states = states.len();
+    let mut actuators = Vec::new();
+    for act in &def.actuators {
+        let k = lw.constant(
+            &act.k,
+            &format!("the rate `k` of the actuator `{}`", act.input),
+        );
+        if !(k > 0.0) {
+            lw.error_at(&act.k, format!("an actuator's rate must be > 0, found {k}"));
+        }
+        let Some(j) = inputs.iter().position(|i| *i == act.input) else {
+            continue;
+        };
+        let k_name = quote::format_ident!("{}_k", act.input, span = act.input.span());
+        let cmd = quote::format_ident!("{}_cmd", act.input, span = act.input.span());
+        params.push((k_name, k));
+        actuators.push(Actuator {
+            state: states.len(),
+            input: j,
+            param: params.len() - 1,
+        });
+        states.push(act.input.clone());
+        inputs[j] = cmd;
+    }
     for (what, list) in [("states", &states), ("inputs", &inputs)] {
         if list.len() > MAX_VARS {
             lw.error(def.span, format!("at most {MAX_VARS} {what} are supported"));
@@ -826,6 +872,17 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
     lw.context = Context::Dynamics;
     let mut equations = vec![String::new(); states.len()];
     let mut equation_spans = vec![def.name.to_token_stream(); states.len()];
+    for a in &actuators {
+        let q = lw.graph.var(Var::State(a.state));
+        let cmd = lw.graph.var(Var::Input(a.input));
+        let k = lw.graph.var(Var::Param(a.param));
+        let lag = lw.graph.sub(cmd, q);
+        let rate = lw.graph.mul(k, lag);
+        lw.ders[a.state] = Some(rate);
+        let (name, cmd_name, k_name) = (&states[a.state], &inputs[a.input], &params[a.param].0);
+        equations[a.state] = format!("der({name}) = {k_name} * ({cmd_name} - {name})   (actuator)");
+        equation_spans[a.state] = name.to_token_stream();
+    }
     match &def.dynamics {
         None => {
             lw.error(
@@ -854,6 +911,12 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
                                     format!(
                                         "`{state}` is not a state; `der(..)` takes one of {list}"
                                     ),
+                                );
+                            }
+                            Some(i) if actuators.iter().any(|a| a.state == i) => {
+                                lw.error(
+                                    state.span(),
+                                    format!("`{state}` is an actuator: its equation `der({state}) = {state}_k * ({state}_cmd - {state})` is generated; remove this one"),
                                 );
                             }
                             Some(i) if lw.ders[i].is_some() => {
@@ -915,6 +978,7 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
             &declared,
             &states,
             n,
+            declared_states,
             m,
         )),
     };
@@ -973,6 +1037,7 @@ fn lower_cost(
     declared: &HashMap<String, &'static str>,
     states: &[Ident],
     n: usize,
+    declared_states: usize,
     m: usize,
 ) -> CostModel {
     let mut target = vec![0.0; n];
@@ -998,8 +1063,24 @@ fn lower_cost(
             }
         }
     }
-    let (q, q_ok) = lw.matrix(c.q.as_ref(), n, "Q", c.span, true);
-    let (s, s_ok) = lw.matrix(c.s.as_ref(), n, "S", c.span, false);
+    // With actuators, Q and S may cover the declared states only (the actuator states
+    // then get weight 0) or all states.
+    let state_dim = |m: &Option<MatrixDef>| match m.as_ref().map(|d| matrix_size(&d.value)) {
+        Some(Some(k)) if k == declared_states && k != n => declared_states,
+        _ => n,
+    };
+    let (q, q_ok) = lw.matrix(c.q.as_ref(), state_dim(&c.q), "Q", c.span, true);
+    let (s, s_ok) = lw.matrix(c.s.as_ref(), state_dim(&c.s), "S", c.span, false);
+    let pad = |m: Vec<Vec<f64>>| {
+        let mut out = vec![vec![0.0; n]; n];
+        for (i, row) in m.into_iter().enumerate() {
+            for (j, v) in row.into_iter().enumerate() {
+                out[i][j] = v;
+            }
+        }
+        out
+    };
+    let (q, s) = (pad(q), pad(s));
     let (r, r_ok) = lw.matrix(c.r.as_ref(), m, "R", c.span, true);
     for (key, mat, def, ok) in [("Q", &q, &c.q, q_ok), ("S", &s, &c.s, s_ok)] {
         if let (Some(d), true) = (def, ok) {
