@@ -68,6 +68,14 @@ pub struct CostModel {
     pub input_penalty_text: Option<String>,
 }
 
+/// The plant's sizes: all states, the declared ones (before actuators), inputs.
+#[derive(Clone, Copy)]
+struct Dims {
+    n: usize,
+    declared_states: usize,
+    m: usize,
+}
+
 /// An input declared as an actuator, after lowering.
 struct Actuator {
     /// Its state index.
@@ -977,9 +985,11 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
             &base_scope,
             &declared,
             &states,
-            n,
-            declared_states,
-            m,
+            Dims {
+                n,
+                declared_states,
+                m,
+            },
         )),
     };
     let cost = cost.unwrap_or(CostModel {
@@ -1036,10 +1046,13 @@ fn lower_cost(
     base_scope: &HashMap<String, Binding>,
     declared: &HashMap<String, &'static str>,
     states: &[Ident],
-    n: usize,
-    declared_states: usize,
-    m: usize,
+    dims: Dims,
 ) -> CostModel {
+    let Dims {
+        n,
+        declared_states,
+        m,
+    } = dims;
     let mut target = vec![0.0; n];
     let mut seen = vec![false; n];
     for (name, value) in &c.target {
