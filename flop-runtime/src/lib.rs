@@ -33,5 +33,8 @@ pub use lqr::{lqr_design, LinearFeedback, LqrDesign};
 pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
 pub use plant::{CostSpec, FusedEval, Plant};
-pub use sim::{simulate, Integrator, SimConfig, SimError, Trajectory};
+pub use sim::{
+    simulate, simulate_with, Disturbance, DisturbanceKind, Integrator, Perturbations, SensorNoise,
+    SimConfig, SimError, Trajectory,
+};
 pub use validate::check_cost;

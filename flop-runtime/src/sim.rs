@@ -1,7 +1,15 @@
 //! The closed-loop simulator: a controller sampled with zero-order hold, the plant
-//! integrated between samples with its own step, input saturation, and the running cost.
+//! integrated between samples with its own step, input saturation, and the running cost;
+//! optionally a first-order actuator lag per input, disturbances on chosen states and
+//! seeded sensor noise ([`Perturbations`]). A plant whose parameters differ from the
+//! controller's is simply a different `plant` argument: the controller keeps its own.
 
 use std::io::Write;
+use std::sync::Arc;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 
 use nalgebra::SVector;
 use thiserror::Error;
@@ -109,8 +117,10 @@ pub struct Trajectory<const N: usize, const M: usize> {
     pub t: Vec<f64>,
     /// States.
     pub x: Vec<SVector<f64, N>>,
-    /// Inputs applied from each time on (after saturation).
+    /// Inputs applied to the plant at each time (after saturation and actuator lag).
     pub u: Vec<SVector<f64, M>>,
+    /// The controller's commands held from each time on, after saturation.
+    pub command: Vec<SVector<f64, M>>,
     /// Running cost J(t) = ∫ ½eᵀQe + ½(u−u_T)ᵀR(u−u_T) + g(x) dt, e = x − x_T.
     pub cost: Vec<f64>,
 }
@@ -207,6 +217,205 @@ pub fn step<P: Plant<N, M>, const N: usize, const M: usize>(
     }
 }
 
+/// A disturbance on one state.
+#[derive(Clone)]
+pub enum DisturbanceKind {
+    /// The state jumps by `magnitude` at `time` (an impulse on its derivative), at the
+    /// first integrator step at or after `time`.
+    Impulse {
+        /// When, in seconds.
+        time: f64,
+        /// The jump.
+        magnitude: f64,
+    },
+    /// `magnitude` is added to the state's derivative from `time` on (from the first
+    /// integrator step that starts at or after `time`).
+    Step {
+        /// When, in seconds.
+        time: f64,
+        /// The added rate.
+        magnitude: f64,
+    },
+    /// `signal(t)` is added to the state's derivative.
+    Signal(Arc<dyn Fn(f64) -> f64 + Send + Sync>),
+}
+
+impl std::fmt::Debug for DisturbanceKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Impulse { time, magnitude } => {
+                write!(f, "Impulse {{ time: {time}, magnitude: {magnitude} }}")
+            }
+            Self::Step { time, magnitude } => {
+                write!(f, "Step {{ time: {time}, magnitude: {magnitude} }}")
+            }
+            Self::Signal(_) => write!(f, "Signal(..)"),
+        }
+    }
+}
+
+/// A disturbance acting on state `state`.
+#[derive(Clone, Debug)]
+pub struct Disturbance {
+    /// The index of the disturbed state.
+    pub state: usize,
+    /// What it does.
+    pub kind: DisturbanceKind,
+}
+
+/// Gaussian sensor noise on the state the controller sees, from a seeded generator
+/// (ChaCha8, whose stream is fixed for a seed), so a run is reproducible bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorNoise<const N: usize> {
+    /// Standard deviation per state (0 for an exact sensor).
+    pub std_dev: SVector<f64, N>,
+    /// The generator's seed.
+    pub seed: u64,
+}
+
+/// What perturbs a run besides the plant and the controller.
+#[derive(Clone, Debug)]
+pub struct Perturbations<const N: usize, const M: usize> {
+    /// Actuator time constant τ per input, in seconds: the applied input follows the command
+    /// through 1/(1 + τ s), starting from 0. 0 means an ideal actuator.
+    pub actuator_lag: SVector<f64, M>,
+    /// Disturbances on states.
+    pub disturbances: Vec<Disturbance>,
+    /// Sensor noise, if any.
+    pub noise: Option<SensorNoise<N>>,
+}
+
+impl<const N: usize, const M: usize> Default for Perturbations<N, M> {
+    fn default() -> Self {
+        Self {
+            actuator_lag: SVector::zeros(),
+            disturbances: Vec::new(),
+            noise: None,
+        }
+    }
+}
+
+impl<const N: usize, const M: usize> Perturbations<N, M> {
+    fn check(&self) -> Result<(), SimError> {
+        if self
+            .actuator_lag
+            .iter()
+            .any(|t| !(t.is_finite() && *t >= 0.0))
+        {
+            return Err(SimError::InvalidConfig(
+                "actuator time constants must be finite and ≥ 0",
+            ));
+        }
+        for d in &self.disturbances {
+            if d.state >= N {
+                return Err(SimError::InvalidConfig(
+                    "a disturbance names a state index beyond the plant's states",
+                ));
+            }
+            if let DisturbanceKind::Impulse { time, magnitude }
+            | DisturbanceKind::Step { time, magnitude } = d.kind
+            {
+                if !(time.is_finite() && magnitude.is_finite()) {
+                    return Err(SimError::InvalidConfig(
+                        "disturbance times and magnitudes must be finite",
+                    ));
+                }
+            }
+        }
+        if let Some(n) = &self.noise {
+            if n.std_dev.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
+                return Err(SimError::InvalidConfig(
+                    "noise standard deviations must be finite and ≥ 0",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The disturbances' added rate on ẋ at stage time `t` of the integrator step that
+    /// starts at `step_start`. A step disturbance switches on at the first integrator
+    /// step starting at or after its time (exact when the time is on the step grid;
+    /// otherwise up to one step late), so that no RK4 stage straddles the switch.
+    fn rate(&self, t: f64, step_start: f64) -> SVector<f64, N> {
+        let mut out = SVector::zeros();
+        for d in &self.disturbances {
+            out[d.state] += match &d.kind {
+                DisturbanceKind::Impulse { .. } => 0.0,
+                DisturbanceKind::Step { time, magnitude } => {
+                    if step_start >= *time {
+                        *magnitude
+                    } else {
+                        0.0
+                    }
+                }
+                DisturbanceKind::Signal(f) => f(t),
+            };
+        }
+        out
+    }
+}
+
+/// One integrator step of the perturbed plant: x and the applied input u_a together,
+/// with ẋ = f(x, u_a) + disturbance(t), u̇_a = (command − u_a)/τ (u_a = command where
+/// τ = 0), and the running cost at the applied input.
+#[allow(clippy::too_many_arguments)]
+fn perturbed_step<P: Plant<N, M>, const N: usize, const M: usize>(
+    plant: &P,
+    extras: &Perturbations<N, M>,
+    integrator: Integrator,
+    t: f64,
+    h: f64,
+    x: &SVector<f64, N>,
+    applied: &SVector<f64, M>,
+    command: &SVector<f64, M>,
+    running: &dyn Fn(&SVector<f64, N>, &SVector<f64, M>) -> f64,
+) -> (SVector<f64, N>, SVector<f64, M>, f64) {
+    let lag = &extras.actuator_lag;
+    let step_start = t;
+    let ideal = |ua: &SVector<f64, M>| {
+        SVector::<f64, M>::from_fn(|j, _| if lag[j] > 0.0 { ua[j] } else { command[j] })
+    };
+    let deriv = |t: f64, x: &SVector<f64, N>, ua: &SVector<f64, M>| {
+        let ua = ideal(ua);
+        let dx = plant.dynamics(x, &ua) + extras.rate(t, step_start);
+        let dua = SVector::<f64, M>::from_fn(|j, _| {
+            if lag[j] > 0.0 {
+                (command[j] - ua[j]) / lag[j]
+            } else {
+                0.0
+            }
+        });
+        (dx, dua, running(x, &ua))
+    };
+    match integrator {
+        Integrator::Euler => {
+            let (dx, du, l) = deriv(t, x, applied);
+            (x + dx * h, ideal(&(applied + du * h)), l * h)
+        }
+        Integrator::Rk4 => {
+            let (k1, q1, l1) = deriv(t, x, applied);
+            let (k2, q2, l2) = deriv(
+                t + h / 2.0,
+                &(x + k1 * (h / 2.0)),
+                &(applied + q1 * (h / 2.0)),
+            );
+            let (k3, q3, l3) = deriv(
+                t + h / 2.0,
+                &(x + k2 * (h / 2.0)),
+                &(applied + q2 * (h / 2.0)),
+            );
+            let (k4, q4, l4) = deriv(t + h, &(x + k3 * h), &(applied + q3 * h));
+            let dx = (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+            let du = (q1 + q2 * 2.0 + q3 * 2.0 + q4) * (h / 6.0);
+            (
+                x + dx,
+                ideal(&(applied + du)),
+                (l1 + 2.0 * l2 + 2.0 * l3 + l4) * (h / 6.0),
+            )
+        }
+    }
+}
+
 /// Simulates the closed loop from `x0`. The controller is sampled at t = 0, T, 2T, …
 /// (T the control period) and its input, saturated, is held in between. J uses `cost`
 /// with `u_target` as the input reference, so that every controller of a comparison is
@@ -223,7 +432,33 @@ where
     P: Plant<N, M>,
     C: Controller<N, M>,
 {
+    simulate_with(
+        plant,
+        controller,
+        x0,
+        cost,
+        u_target,
+        config,
+        &Perturbations::default(),
+    )
+}
+
+/// [`simulate`] with actuator lag, disturbances and sensor noise.
+pub fn simulate_with<P, C, const N: usize, const M: usize>(
+    plant: &P,
+    controller: &mut C,
+    x0: SVector<f64, N>,
+    cost: &CostSpec<N, M>,
+    u_target: &SVector<f64, M>,
+    config: &SimConfig<M>,
+    extras: &Perturbations<N, M>,
+) -> Result<Trajectory<N, M>, SimError>
+where
+    P: Plant<N, M>,
+    C: Controller<N, M>,
+{
     let per_period = config.steps_per_period()?;
+    extras.check()?;
     if x0.iter().any(|v| !v.is_finite()) {
         return Err(SimError::Diverged { t: 0.0 });
     }
@@ -232,33 +467,74 @@ where
         t: Vec::with_capacity(steps + 1),
         x: Vec::with_capacity(steps + 1),
         u: Vec::with_capacity(steps + 1),
+        command: Vec::with_capacity(steps + 1),
         cost: Vec::with_capacity(steps + 1),
     };
+    let mut rng = extras.noise.map(|n| ChaCha8Rng::seed_from_u64(n.seed));
+    let unit = Normal::new(0.0, 1.0).map_err(|_| SimError::InvalidConfig("noise distribution"))?;
+    let mut impulses_done = vec![false; extras.disturbances.len()];
     let mut x = x0;
     let mut j = 0.0;
-    let mut u = SVector::<f64, M>::zeros();
+    let mut command = SVector::<f64, M>::zeros();
+    let mut applied = SVector::<f64, M>::zeros();
     for k in 0..=steps {
         let t = k as f64 * config.step;
+        for (done, d) in impulses_done.iter_mut().zip(&extras.disturbances) {
+            if let DisturbanceKind::Impulse { time, magnitude } = d.kind {
+                if !*done && t >= time {
+                    x[d.state] += magnitude;
+                    *done = true;
+                }
+            }
+        }
         if k % per_period == 0 && k < steps {
+            let mut measured = x;
+            if let (Some(rng), Some(noise)) = (rng.as_mut(), extras.noise.as_ref()) {
+                for i in 0..N {
+                    measured[i] += noise.std_dev[i] * unit.sample(rng);
+                }
+            }
             let raw = controller
-                .control(t, &x)
+                .control(t, &measured)
                 .map_err(|source| SimError::Controller { t, source })?;
-            u = raw.zip_zip_map(&config.u_min, &config.u_max, |v, lo, hi| v.clamp(lo, hi));
+            command = raw.zip_zip_map(&config.u_min, &config.u_max, |v, lo, hi| v.clamp(lo, hi));
+            for jx in 0..M {
+                if !(extras.actuator_lag[jx] > 0.0) {
+                    applied[jx] = command[jx];
+                }
+            }
         }
         traj.t.push(t);
         traj.x.push(x);
-        traj.u.push(u);
+        traj.u.push(applied);
+        traj.command.push(command);
         traj.cost.push(j);
         if k == steps {
             break;
         }
-        let held = u;
-        let running = |s: &SVector<f64, N>| running_cost(plant, cost, u_target, s, &held);
-        let (next, dj) = step(plant, config.integrator, config.step, &x, &u, &running);
-        if next.iter().any(|v| !v.is_finite()) || !dj.is_finite() {
+        let running =
+            |s: &SVector<f64, N>, ua: &SVector<f64, M>| running_cost(plant, cost, u_target, s, ua);
+        let (next, next_applied, dj) = perturbed_step(
+            plant,
+            extras,
+            config.integrator,
+            t,
+            config.step,
+            &x,
+            &applied,
+            &command,
+            &running,
+        );
+        if next
+            .iter()
+            .chain(next_applied.iter())
+            .any(|v| !v.is_finite())
+            || !dj.is_finite()
+        {
             return Err(SimError::Diverged { t: t + config.step });
         }
         x = next;
+        applied = next_applied;
         j += dj;
     }
     Ok(traj)

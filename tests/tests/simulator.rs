@@ -292,3 +292,237 @@ fn trajectories_export_to_csv() {
     assert_eq!(last.len(), 5);
     assert!((last[0] - 0.1).abs() < 1e-12 && (last[1] - 0.1f64.cos()).abs() < 1e-6);
 }
+
+mod perturbations {
+    use super::*;
+    use flop_runtime::{
+        simulate_with, Disturbance, DisturbanceKind, FlopController, Perturbations, SensorNoise,
+    };
+    use std::sync::Arc;
+
+    plant! {
+        /// ẋ = u.
+        pub Integrator1 {
+            state { x }
+            input { u }
+            dynamics { der(x) = u; }
+            cost { Q = diag(1.0); R = diag(1.0); dtau = 0.5; }
+        }
+    }
+
+    plant! {
+        /// ẋ = −x + b u.
+        pub Gain {
+            params { b: 1.0 }
+            state { x }
+            input { u }
+            dynamics { der(x) = -x + b * u; }
+            cost { target { x: 1.0 } Q = diag(1.0); R = diag(0.1); dtau = 0.5; }
+        }
+    }
+
+    fn run<P: Plant<1, 1>>(
+        plant: &P,
+        u: f64,
+        x0: f64,
+        horizon: f64,
+        step: f64,
+        extras: &Perturbations<1, 1>,
+    ) -> flop_runtime::Trajectory<1, 1> {
+        let mut rec = Recorder {
+            u,
+            times: Vec::new(),
+        };
+        simulate_with(
+            plant,
+            &mut rec,
+            SVector::from([x0]),
+            &P::default_cost(),
+            &SVector::zeros(),
+            &SimConfig::new(horizon, step),
+            extras,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn actuator_lag_is_first_order() {
+        // ẋ = u_a, u̇_a = (1 − u_a)/τ from 0: x(t) = t − τ (1 − e^{−t/τ}).
+        let tau = 0.5;
+        let extras = Perturbations {
+            actuator_lag: SVector::from([tau]),
+            ..Perturbations::default()
+        };
+        let traj = run(&Integrator1::default(), 1.0, 0.0, 2.0, 0.01, &extras);
+        let exact = 2.0 - tau * (1.0 - (-2.0f64 / tau).exp());
+        assert!(
+            (traj.x.last().unwrap()[0] - exact).abs() < 1e-8,
+            "{} vs {exact}",
+            traj.x.last().unwrap()[0]
+        );
+        let applied = traj.u[100][0];
+        assert!(
+            (applied - (1.0 - (-1.0f64 / tau).exp())).abs() < 1e-8,
+            "u_a(1) = {applied}"
+        );
+        assert_eq!(traj.command[100][0], 1.0);
+    }
+
+    #[test]
+    fn step_impulse_and_signal_disturbances() {
+        let plant = Decay::default();
+        // Step of 2 on ẋ from t = 0.5: x(2) = 2 (1 − e^{−1.5}).
+        let step = Perturbations {
+            disturbances: vec![Disturbance {
+                state: 0,
+                kind: DisturbanceKind::Step {
+                    time: 0.5,
+                    magnitude: 2.0,
+                },
+            }],
+            ..Perturbations::default()
+        };
+        let x = run(&plant, 0.0, 0.0, 2.0, 0.125, &step).x.last().unwrap()[0];
+        assert!(
+            (x - 2.0 * (1.0 - (-1.5f64).exp())).abs() < 1e-4,
+            "step: {x}"
+        );
+        // Impulse: x jumps by 1 at t = 1, then decays: x(2) = e^{−1}.
+        let impulse = Perturbations {
+            disturbances: vec![Disturbance {
+                state: 0,
+                kind: DisturbanceKind::Impulse {
+                    time: 1.0,
+                    magnitude: 1.0,
+                },
+            }],
+            ..Perturbations::default()
+        };
+        let traj = run(&plant, 0.0, 0.0, 2.0, 0.125, &impulse);
+        assert_eq!(traj.x[7][0], 0.0);
+        assert_eq!(traj.x[8][0], 1.0);
+        assert!((traj.x.last().unwrap()[0] - (-1f64).exp()).abs() < 1e-5);
+        // Signal sin t from x(0) = 0: x(t) = (sin t − cos t + e^{−t}) / 2.
+        let signal = Perturbations {
+            disturbances: vec![Disturbance {
+                state: 0,
+                kind: DisturbanceKind::Signal(Arc::new(f64::sin)),
+            }],
+            ..Perturbations::default()
+        };
+        let x = run(&plant, 0.0, 0.0, 3.0, 0.01, &signal).x.last().unwrap()[0];
+        let exact = (3f64.sin() - 3f64.cos() + (-3f64).exp()) / 2.0;
+        assert!((x - exact).abs() < 1e-9, "signal: {x} vs {exact}");
+        // A disturbance on a state that does not exist is a typed error.
+        let bad = Perturbations {
+            disturbances: vec![Disturbance {
+                state: 3,
+                kind: DisturbanceKind::Step {
+                    time: 0.0,
+                    magnitude: 1.0,
+                },
+            }],
+            ..Perturbations::default()
+        };
+        let mut rec = Recorder {
+            u: 0.0,
+            times: Vec::new(),
+        };
+        let e = simulate_with(
+            &plant,
+            &mut rec,
+            SVector::from([0.0]),
+            &Decay::default_cost(),
+            &SVector::zeros(),
+            &SimConfig::new(1.0, 0.1),
+            &bad,
+        );
+        assert!(matches!(e, Err(SimError::InvalidConfig(_))));
+    }
+
+    #[test]
+    fn the_plant_may_differ_from_the_controllers() {
+        // The controller believes b = 1; the plant has b = 0.5. u_T = 1 holds x = 1 only
+        // for b = 1, so the perturbed plant settles elsewhere.
+        let nominal = Gain::default();
+        let perturbed = Gain {
+            params: GainParams { b: 0.5 },
+        };
+        let cost = Gain::default_cost();
+        let sim = |plant: &Gain| {
+            let mut flop = FlopController::new(nominal, cost).unwrap();
+            let u_t = *flop.target_input();
+            simulate(
+                plant,
+                &mut flop,
+                SVector::from([0.0]),
+                &cost,
+                &u_t,
+                &SimConfig::new(10.0, 0.01),
+            )
+            .unwrap()
+        };
+        let (a, b) = (sim(&nominal), sim(&perturbed));
+        let (xa, xb) = (a.x.last().unwrap()[0], b.x.last().unwrap()[0]);
+        assert!(
+            (xa - 1.0).abs() < 1e-6,
+            "nominal settles on the target: {xa}"
+        );
+        // Perturbed equilibrium: −x + 0.5 (1 + k (1 − x)) = 0 with the law's gain k at
+        // the target, k = −R⁻¹ b (Φᵀ + G)⁻¹ q = 10/(1 + 2) = 10/3.
+        let k = 10.0 / 3.0;
+        let expected = 0.5 * (1.0 + k) / (1.0 + 0.5 * k);
+        assert!(
+            (xb - expected).abs() < 1e-6,
+            "perturbed settles at {xb}, expected {expected}"
+        );
+    }
+
+    #[test]
+    fn sensor_noise_is_seeded_and_reproducible() {
+        /// Records what the controller is shown.
+        struct Seen(Vec<f64>);
+        impl Controller<1, 1> for Seen {
+            fn control(
+                &mut self,
+                _t: f64,
+                x: &SVector<f64, 1>,
+            ) -> Result<SVector<f64, 1>, FlopError> {
+                self.0.push(x[0]);
+                Ok(SVector::zeros())
+            }
+        }
+        let plant = Integrator1::default();
+        let noisy = |seed| {
+            let extras = Perturbations {
+                noise: Some(SensorNoise {
+                    std_dev: SVector::from([0.1]),
+                    seed,
+                }),
+                ..Perturbations::default()
+            };
+            let mut seen = Seen(Vec::new());
+            simulate_with(
+                &plant,
+                &mut seen,
+                SVector::from([0.0]),
+                &Integrator1::default_cost(),
+                &SVector::zeros(),
+                &SimConfig::new(100.0, 0.01),
+                &extras,
+            )
+            .unwrap();
+            seen.0
+        };
+        let (a, b, c) = (noisy(7), noisy(7), noisy(8));
+        assert_eq!(a, b, "same seed, same run, bit for bit");
+        assert_ne!(a, c);
+        let n = a.len() as f64;
+        let mean = a.iter().sum::<f64>() / n;
+        let std = (a.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+        assert!(
+            mean.abs() < 0.005 && (std - 0.1).abs() < 0.003,
+            "mean {mean}, std {std} over {n} samples"
+        );
+    }
+}
