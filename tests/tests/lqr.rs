@@ -275,3 +275,16 @@ fn controllability_rank_of_known_systems() {
         0
     );
 }
+
+#[test]
+fn lqr_runs_in_the_simulator_and_catches_the_cartpole() {
+    use flop_runtime::{simulate, SimConfig};
+    let plant = CartPole::default();
+    let mut cost = CartPole::default_cost();
+    cost.q = SMatrix::from_diagonal(&SVector::from([10.0, 10.0, 1.0, 1.0]));
+    let design = lqr_design(&plant, &cost).unwrap();
+    let mut lqr = design.controller;
+    let x0 = SVector::from([0.2, 0.3, 0.0, 0.0]);
+    let traj = simulate(&plant, &mut lqr, x0, &cost, &design.linearisation.u_target, &SimConfig::new(10.0, 0.002)).unwrap();
+    assert!(traj.x.last().unwrap().amax() < 1e-3, "x(T) = {}", traj.x.last().unwrap());
+}
