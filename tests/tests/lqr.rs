@@ -285,6 +285,18 @@ fn lqr_runs_in_the_simulator_and_catches_the_cartpole() {
     let design = lqr_design(&plant, &cost).unwrap();
     let mut lqr = design.controller;
     let x0 = SVector::from([0.2, 0.3, 0.0, 0.0]);
-    let traj = simulate(&plant, &mut lqr, x0, &cost, &design.linearisation.u_target, &SimConfig::new(10.0, 0.002)).unwrap();
-    assert!(traj.x.last().unwrap().amax() < 1e-3, "x(T) = {}", traj.x.last().unwrap());
+    let traj = simulate(
+        &plant,
+        &mut lqr,
+        x0,
+        &cost,
+        &design.linearisation.u_target,
+        &SimConfig::new(10.0, 0.002),
+    )
+    .unwrap();
+    assert!(
+        traj.x.last().unwrap().amax() < 1e-3,
+        "x(T) = {}",
+        traj.x.last().unwrap()
+    );
 }
