@@ -2,7 +2,7 @@
 //! every case must come back as generated code or as errors, both valid Rust.
 
 use proptest::prelude::*;
-use proptest::test_runner::TestRunner;
+use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
 use std::cell::Cell;
 use std::str::FromStr;
 

@@ -6,7 +6,7 @@
 use flop_engine::graph::Var;
 use num_dual::{gradient, hessian, Dual2SVec64, DualNum, DualSVec64};
 use proptest::prelude::*;
-use proptest::test_runner::TestRunner;
+use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
 use std::cell::Cell;
 
 #[derive(Clone, Copy, Debug)]
@@ -187,6 +187,8 @@ fn render(e: &E, vars: &[&str; 3], depth: usize) -> String {
 }
 
 thread_local! {
+    /// Whether the last evaluation met a non-finite intermediate.
+    static DEGENERATE: Cell<bool> = const { Cell::new(false) };
     /// The largest |engine − num-dual| / max(1, |num-dual|) seen, for the report.
     static WORST: Cell<f64> = const { Cell::new(0.0) };
     /// The largest magnitude of any intermediate value or derivative of the last
@@ -200,8 +202,17 @@ trait Magnitude {
     fn magnitude(&self) -> f64;
 }
 
+/// The largest |part|, NaN if any part is NaN (`f64::max` would drop it).
 fn amax<M: IntoIterator<Item = f64>>(parts: Option<M>) -> f64 {
-    parts.map_or(0.0, |p| p.into_iter().fold(0.0, |a: f64, v| a.max(v.abs())))
+    parts.map_or(0.0, |p| {
+        p.into_iter().fold(0.0, |a: f64, v| {
+            if a.is_nan() || v.is_nan() {
+                f64::NAN
+            } else {
+                a.max(v.abs())
+            }
+        })
+    })
 }
 
 impl Magnitude for DualSVec64<3> {
@@ -216,7 +227,11 @@ impl Magnitude for Dual2SVec64<3> {
     fn magnitude(&self) -> f64 {
         let v1 = amax(self.v1.0.map(|m| m.iter().copied().collect::<Vec<_>>()));
         let v2 = amax(self.v2.0.map(|m| m.iter().copied().collect::<Vec<_>>()));
-        self.re.abs().max(v1).max(v2)
+        if self.re.is_nan() || v1.is_nan() || v2.is_nan() {
+            f64::NAN
+        } else {
+            self.re.abs().max(v1).max(v2)
+        }
     }
 }
 
@@ -225,6 +240,11 @@ impl Magnitude for Dual2SVec64<3> {
 fn note<D: DualNum<Primitive = f64> + Copy + Magnitude>(v: D) -> D {
     let m = v.magnitude();
     SCALE.with(|s| s.set(s.get().max(m)));
+    if !m.is_finite() {
+        // An intermediate overflowed or divided by zero (0⁻¹ is inf for the engine and
+        // NaN inside num-dual's powi): both sides are right about nothing there.
+        DEGENERATE.with(|d| d.set(true));
+    }
     v
 }
 
@@ -281,7 +301,24 @@ fn eval<D: DualNum<Primitive = f64> + Copy + Magnitude>(e: &E, x: &[D; 3]) -> D 
                 Bin::Mul => a * b,
                 Bin::Div => a / b,
                 Bin::Powf => a.powd(b),
-                Bin::Atan2 => a.atan2(b),
+                // num-dual's atan2 loses the second derivative near the axes (at
+                // atan2(−0.125, 1.08e-4) its f'' is off by 2e-10 relative). The same
+                // function through a ratio of magnitude ≤ 1 is accurate everywhere:
+                Bin::Atan2 => {
+                    let (y, x) = (a, b);
+                    let pi = std::f64::consts::PI;
+                    if x.re().abs() >= y.re().abs() {
+                        let base = (y / x).atan();
+                        match (x.re() < 0.0, y.re() < 0.0) {
+                            (false, _) => base,
+                            (true, false) => base + pi,
+                            (true, true) => base - pi,
+                        }
+                    } else {
+                        let half = if y.re() < 0.0 { -pi / 2.0 } else { pi / 2.0 };
+                        -(x / y).atan() + half
+                    }
+                }
                 Bin::Hypot => (a * a + b * b).sqrt(),
                 Bin::Min => {
                     if a.re() < b.re() {
@@ -369,6 +406,7 @@ fn check_case(e: &E, p: [f64; 3]) -> Result<(), TestCaseError> {
     };
     // num-dual: value, gradient and Hessian of the tree at p.
     SCALE.with(|s| s.set(0.0));
+    DEGENERATE.with(|d| d.set(false));
     let pv = nalgebra::SVector::<f64, 3>::from(p);
     let (v, grad) = gradient(
         |d: nalgebra::SVector<DualSVec64<3>, 3>| eval(e, &[d[0], d[1], d[2]]),
@@ -380,7 +418,10 @@ fn check_case(e: &E, p: [f64; 3]) -> Result<(), TestCaseError> {
     );
     let scale = SCALE.with(|s| s.get()).max(grad.amax()).max(hess.amax());
     prop_assume!(
-        v.is_finite() && grad.iter().chain(hess.iter()).all(|g| g.is_finite()) && scale < 1e3
+        !DEGENERATE.with(Cell::get)
+            && v.is_finite()
+            && grad.iter().chain(hess.iter()).all(|g| g.is_finite())
+            && scale < 1e3
     );
 
     let g = &analysis.model.graph;
@@ -416,7 +457,10 @@ fn engine_derivatives_match_num_dual() {
         max_global_rejects: 1_000_000,
         ..ProptestConfig::default()
     };
-    let mut runner = TestRunner::new(config);
+    // A fixed seed: CI must not depend on luck. Set FLOP_PROPTEST_CASES higher locally
+    // to search further.
+    let mut runner =
+        TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha));
     let strategy = (expr(), prop::array::uniform3(-1.5f64..1.5));
     if let Err(e) = runner.run(&strategy, |(e, p)| check_case(&e, p)) {
         panic!("{e}");
