@@ -226,10 +226,14 @@ fn run<S: Strategy>(
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(target);
-    let mut runner = TestRunner::new(ProptestConfig {
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    });
+    // A fixed seed, so that CI does not depend on luck.
+    let mut runner = TestRunner::new_with_rng(
+        ProptestConfig {
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        },
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    );
     let before = reached();
     let mut rounds = 0;
     while reached() - before < target {
