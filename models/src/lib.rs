@@ -2,4 +2,5 @@
 //! scenarios the command-line programs run.
 
 pub mod cartpole;
+pub mod config;
 pub mod scalar;

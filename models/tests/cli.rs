@@ -1,0 +1,176 @@
+//! The `flop` command line as a user meets it: each subcommand, and each class of bad
+//! scenario file (the message names the file, line and key; nothing is written).
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn flop(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flop"))
+        .args(args)
+        .output()
+        .expect("flop runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// A fresh directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flop-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn list_shows_every_model() {
+    let out = flop(&["list"]);
+    assert!(out.status.success());
+    let s = text(&out.stdout);
+    assert!(
+        s.contains("scalar") && s.contains("§2.5") && s.contains("cartpole") && s.contains("theta"),
+        "{s}"
+    );
+}
+
+#[test]
+fn run_prints_the_summary_and_writes_the_trajectory() {
+    let dir = scratch("run");
+    let out = flop(&["run", "scalar", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let s = text(&out.stdout);
+    assert!(
+        s.contains("0.78949") && s.contains("1.381") && s.contains("3.6269"),
+        "{s}"
+    );
+    let csv = std::fs::read_to_string(dir.join("scalar/run.csv")).unwrap();
+    assert!(csv.starts_with("t,x,u,J\n"));
+    assert_eq!(csv.lines().count(), 5002);
+}
+
+#[test]
+fn print_config_round_trips() {
+    let dir = scratch("roundtrip");
+    let out = flop(&["run", "scalar", "--print-config"]);
+    assert!(out.status.success());
+    let config = dir.join("scalar.toml");
+    std::fs::write(&config, &out.stdout).unwrap();
+    let a = flop(&["run", "scalar", "--out", dir.to_str().unwrap()]);
+    let b = flop(&[
+        "run",
+        "scalar",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(b.status.success(), "{}", text(&b.stderr));
+    assert_eq!(text(&a.stdout), text(&b.stdout));
+}
+
+#[test]
+fn a_config_changes_the_run() {
+    let dir = scratch("tuned");
+    let config = dir.join("tuned.toml");
+    std::fs::write(
+        &config,
+        "# a longer horizon, a tuned dtau\ndtau = 0.3942\nhorizon = 6.0\n",
+    )
+    .unwrap();
+    let out = flop(&[
+        "run",
+        "scalar",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("0.754"), "{}", text(&out.stdout));
+}
+
+/// Each class of bad file: the error names file, line and key, and no output appears.
+#[test]
+fn bad_configs_are_reported_with_file_line_and_key_and_write_nothing() {
+    let cases: &[(&str, &str, usize, &str, &str)] = &[
+        (
+            "unknown",
+            "horizon = 5.0\nbogus = 1\n",
+            2,
+            "bogus",
+            "unknown field",
+        ),
+        (
+            "type",
+            "# comment\nhorizon = \"long\"\n",
+            2,
+            "horizon",
+            "invalid type",
+        ),
+        ("length", "q = [1.0, 2.0]\n", 1, "q", "needs 1 entries"),
+        ("dtau", "\n\ndtau = -0.1\n", 3, "dtau", "> 0"),
+        ("weight", "r = [-1.0]\n", 1, "r", "≥ 0"),
+        (
+            "period",
+            "step = 0.001\ncontrol_period = 0.0015\n",
+            2,
+            "control_period",
+            "whole multiple",
+        ),
+        (
+            "limits",
+            "u_min = [2.0]\nu_max = [1.0]\n",
+            1,
+            "u_min",
+            "above",
+        ),
+        ("syntax", "horizon = = 5\n", 1, "horizon", ""),
+    ];
+    for (name, body, line, key, words) in cases {
+        let dir = scratch(name);
+        let config = dir.join("bad.toml");
+        std::fs::write(&config, body).unwrap();
+        let out_dir = dir.join("out");
+        let out = flop(&[
+            "run",
+            "scalar",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let err = text(&out.stderr);
+        assert!(!out.status.success(), "{name}: accepted");
+        let place = format!("{}:{line}", config.display());
+        assert!(err.contains(&place), "{name}: no `{place}` in: {err}");
+        assert!(err.contains(key), "{name}: no key `{key}` in: {err}");
+        assert!(err.contains(words), "{name}: no `{words}` in: {err}");
+        assert!(
+            !out_dir.exists(),
+            "{name}: output written despite the error"
+        );
+    }
+}
+
+#[test]
+fn expand_prints_the_generated_plant() {
+    let out = flop(&["expand", "cartpole"]);
+    assert!(out.status.success());
+    let s = text(&out.stdout);
+    assert!(
+        s.contains("impl ::flop_runtime::Plant<4, 1> for CartPole"),
+        "{s}"
+    );
+    assert!(s.contains("fn fused("));
+}
+
+#[test]
+fn unknown_models_and_missing_scenarios_are_errors() {
+    let out = flop(&["run", "rocket"]);
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("unknown model `rocket`; the models are: scalar, cartpole"));
+    let out = flop(&["run", "cartpole"]);
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("no scenario yet"));
+}
