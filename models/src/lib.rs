@@ -1,6 +1,11 @@
 //! The plants and scenarios of the FLOP thesis, each a `plant!` invocation, and the
 //! scenarios the command-line programs run.
 
+// `!(a < b)` is the deliberate spelling of "not a number below b": it is also true for
+// NaN, which `a >= b` would not be.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod cartpole;
 pub mod config;
+pub mod plot;
 pub mod scalar;

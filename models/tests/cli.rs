@@ -47,6 +47,13 @@ fn run_prints_the_summary_and_writes_the_trajectory() {
     let csv = std::fs::read_to_string(dir.join("scalar/run.csv")).unwrap();
     assert!(csv.starts_with("t,x,u,J\n"));
     assert_eq!(csv.lines().count(), 5002);
+    for plot in ["states.svg", "inputs.svg"] {
+        let svg = std::fs::read_to_string(dir.join("scalar").join(plot)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("polyline"),
+            "{plot}"
+        );
+    }
 }
 
 #[test]

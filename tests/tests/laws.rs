@@ -7,6 +7,9 @@ use flop_runtime::{
     plant, simulate, CostSpec, FlopController, FlopError, Plant, SMatrix, SVector, SimConfig,
 };
 use models::cartpole::CartPole;
+
+mod common;
+use common::linear::LinearPlant;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -159,9 +162,9 @@ fn input_penalty_keeps_a_closed_loop_inside_the_limits() {
     // The same tuning without the penalty crosses the limit.
     let lin = flop_runtime::lqr::linearise(&plant, &cost.target).unwrap();
     let mut plain =
-        FlopController::new(Unlimited { a: lin.a, b: lin.b }, CostSpec { ..cost }).unwrap();
+        FlopController::new(LinearPlant { a: lin.a, b: lin.b }, CostSpec { ..cost }).unwrap();
     let traj = simulate(
-        &Unlimited { a: lin.a, b: lin.b },
+        &LinearPlant { a: lin.a, b: lin.b },
         &mut plain,
         SVector::from([4.0, 0.0]),
         &cost,
@@ -189,64 +192,6 @@ fn a_newton_iteration_that_cannot_converge_is_a_typed_error() {
         "{e:?}"
     );
     assert!(!flop.last_solve().unwrap().converged);
-}
-
-/// The `Limited` plant without its input penalty (a linear plant, written by hand).
-#[derive(Clone, Copy, Debug)]
-struct Unlimited {
-    a: SMatrix<f64, 2, 2>,
-    b: SMatrix<f64, 2, 1>,
-}
-
-impl Plant<2, 1> for Unlimited {
-    const NAME: &'static str = "Unlimited";
-    const STATE_NAMES: [&'static str; 2] = ["x", "v"];
-    const INPUT_NAMES: [&'static str; 1] = ["u"];
-    const HAS_INPUT_PENALTY: bool = false;
-    fn default_cost() -> CostSpec<2, 1> {
-        Limited::default_cost()
-    }
-    fn dynamics(&self, x: &SVector<f64, 2>, u: &SVector<f64, 1>) -> SVector<f64, 2> {
-        self.a * x + self.b * u
-    }
-    fn drift(&self, x: &SVector<f64, 2>) -> SVector<f64, 2> {
-        self.a * x
-    }
-    fn input_matrix(&self, _x: &SVector<f64, 2>) -> SMatrix<f64, 2, 1> {
-        self.b
-    }
-    fn offset(&self) -> SVector<f64, 2> {
-        SVector::zeros()
-    }
-    fn drift_jacobian(&self, _x: &SVector<f64, 2>) -> SMatrix<f64, 2, 2> {
-        self.a
-    }
-    fn input_jacobian(&self, _x: &SVector<f64, 2>, _u: &SVector<f64, 1>) -> SMatrix<f64, 2, 2> {
-        SMatrix::zeros()
-    }
-    fn penalty(&self, _x: &SVector<f64, 2>) -> f64 {
-        0.0
-    }
-    fn penalty_gradient(&self, _x: &SVector<f64, 2>) -> SVector<f64, 2> {
-        SVector::zeros()
-    }
-    fn input_penalty(&self, _u: &SVector<f64, 1>) -> f64 {
-        0.0
-    }
-    fn input_penalty_gradient(&self, _u: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::zeros()
-    }
-    fn input_penalty_hessian(&self, _u: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
-        SMatrix::zeros()
-    }
-    fn fused(&self, x: &SVector<f64, 2>) -> flop_runtime::FusedEval<2, 1> {
-        flop_runtime::FusedEval {
-            drift: self.a * x,
-            phi_jacobian: self.a,
-            input_matrix: self.b,
-            penalty_gradient: SVector::zeros(),
-        }
-    }
 }
 
 #[test]

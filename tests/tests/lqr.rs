@@ -3,76 +3,13 @@
 
 use flop_runtime::lqr::{linearise, lqr_matched_g};
 use flop_runtime::riccati::{controllability_rank, lqr};
-use flop_runtime::{
-    lqr_design, CostSpec, FlopController, FlopError, FusedEval, Plant, SMatrix, SVector,
-};
+use flop_runtime::{lqr_design, CostSpec, FlopController, FlopError, Plant, SMatrix, SVector};
 use models::cartpole::CartPole;
+
+mod common;
+use common::linear::LinearPlant;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-
-/// ẋ = A x + B u, written by hand against the `Plant` trait (any N, M).
-#[derive(Clone, Copy, Debug)]
-struct LinearPlant<const N: usize, const M: usize> {
-    a: SMatrix<f64, N, N>,
-    b: SMatrix<f64, N, M>,
-}
-
-impl<const N: usize, const M: usize> Plant<N, M> for LinearPlant<N, M> {
-    const NAME: &'static str = "LinearPlant";
-    const STATE_NAMES: [&'static str; N] = ["x"; N];
-    const INPUT_NAMES: [&'static str; M] = ["u"; M];
-    const HAS_INPUT_PENALTY: bool = false;
-    fn default_cost() -> CostSpec<N, M> {
-        CostSpec {
-            target: SVector::zeros(),
-            q: SMatrix::identity(),
-            s: SMatrix::zeros(),
-            r: SMatrix::identity(),
-            dtau: 0.1,
-        }
-    }
-    fn dynamics(&self, x: &SVector<f64, N>, u: &SVector<f64, M>) -> SVector<f64, N> {
-        self.a * x + self.b * u
-    }
-    fn drift(&self, x: &SVector<f64, N>) -> SVector<f64, N> {
-        self.a * x
-    }
-    fn input_matrix(&self, _x: &SVector<f64, N>) -> SMatrix<f64, N, M> {
-        self.b
-    }
-    fn offset(&self) -> SVector<f64, N> {
-        SVector::zeros()
-    }
-    fn drift_jacobian(&self, _x: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        self.a
-    }
-    fn input_jacobian(&self, _x: &SVector<f64, N>, _u: &SVector<f64, M>) -> SMatrix<f64, N, N> {
-        SMatrix::zeros()
-    }
-    fn penalty(&self, _x: &SVector<f64, N>) -> f64 {
-        0.0
-    }
-    fn penalty_gradient(&self, _x: &SVector<f64, N>) -> SVector<f64, N> {
-        SVector::zeros()
-    }
-    fn input_penalty(&self, _u: &SVector<f64, M>) -> f64 {
-        0.0
-    }
-    fn input_penalty_gradient(&self, _u: &SVector<f64, M>) -> SVector<f64, M> {
-        SVector::zeros()
-    }
-    fn input_penalty_hessian(&self, _u: &SVector<f64, M>) -> SMatrix<f64, M, M> {
-        SMatrix::zeros()
-    }
-    fn fused(&self, x: &SVector<f64, N>) -> FusedEval<N, M> {
-        FusedEval {
-            drift: self.a * x,
-            phi_jacobian: self.a,
-            input_matrix: self.b,
-            penalty_gradient: SVector::zeros(),
-        }
-    }
-}
 
 fn random<const R: usize, const C: usize>(rng: &mut StdRng) -> SMatrix<f64, R, C> {
     SMatrix::from_fn(|_, _| rng.gen_range(-1.0..1.0))

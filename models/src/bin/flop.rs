@@ -14,6 +14,7 @@ use flop_runtime::{
     simulate_with, FlopController, Perturbations, Plant, SMatrix, SVector, SensorNoise, SimConfig,
 };
 use models::config::Scenario;
+use models::plot::{line_chart, Series};
 use models::scalar::{self, ScalarTanh};
 
 #[derive(Parser)]
@@ -31,7 +32,8 @@ struct Cli {
 enum Command {
     /// The models, their states, inputs, thesis section and scenarios.
     List,
-    /// Simulate a model's scenario under FLOP: a summary, and the trajectory as CSV.
+    /// Simulate a model's scenario under FLOP: a summary, the trajectory as CSV, and SVG
+    /// plots of the states and inputs.
     Run {
         /// The model (see `flop list`).
         model: String,
@@ -198,6 +200,21 @@ fn run_scalar(s: &Scenario, out: &std::path::Path) -> Result<(), String> {
     )
     .map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());
+    for (file, title, pick) in [
+        ("states.svg", "scalar: state", 0usize),
+        ("inputs.svg", "scalar: input", 1),
+    ] {
+        let points = traj
+            .t
+            .iter()
+            .zip(traj.x.iter().zip(&traj.u))
+            .map(|(&t, (x, u))| (t, if pick == 0 { x[0] } else { u[0] }))
+            .collect();
+        let label = if pick == 0 { "x" } else { "u" };
+        let path = dir.join(file);
+        line_chart(&path, title, "t [s]", label, &[Series { label, points }])?;
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }
 

@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use flop_runtime::{Plant, Trajectory};
+use models::plot::{line_chart, Series};
 use models::scalar::{self, ScalarTanh, Summary};
 
 fn out_dir() -> Result<PathBuf, String> {
@@ -112,6 +113,42 @@ fn run() -> Result<(), String> {
         ("lqr", &lqr),
     ] {
         let path = write(&dir, name, traj)?;
+        println!("wrote {}", path.display());
+    }
+    let best_label = format!("FLOP, best dtau = {:.3}", sweep.best_dtau);
+    let runs = [
+        ("FLOP, g0 of eq 45", &flop_g0),
+        (best_label.as_str(), &flop_best),
+        ("LQR at x_T", &lqr),
+    ];
+    for (file, title, axis, pick) in [
+        (
+            "x.svg",
+            "x(t): FLOP against LQR on dx/dt = x tanh x + u",
+            "x",
+            0usize,
+        ),
+        (
+            "u.svg",
+            "u(t): FLOP against LQR on dx/dt = x tanh x + u",
+            "u",
+            1,
+        ),
+    ] {
+        let series: Vec<Series> = runs
+            .iter()
+            .map(|(label, t)| Series {
+                label,
+                points: t
+                    .t
+                    .iter()
+                    .zip(t.x.iter().zip(&t.u))
+                    .map(|(&time, (x, u))| (time, if pick == 0 { x[0] } else { u[0] }))
+                    .collect(),
+            })
+            .collect();
+        let path = dir.join(file);
+        line_chart(&path, title, "t [s]", axis, &series)?;
         println!("wrote {}", path.display());
     }
     Ok(())
