@@ -9,3 +9,4 @@ pub mod cartpole;
 pub mod config;
 pub mod plot;
 pub mod scalar;
+pub mod scalar_cli;

@@ -47,7 +47,7 @@ fn run_prints_the_summary_and_writes_the_trajectory() {
     let csv = std::fs::read_to_string(dir.join("scalar/run.csv")).unwrap();
     assert!(csv.starts_with("t,x,u,J\n"));
     assert_eq!(csv.lines().count(), 5002);
-    for plot in ["states.svg", "inputs.svg"] {
+    for plot in ["run_x.svg", "run_u.svg"] {
         let svg = std::fs::read_to_string(dir.join("scalar").join(plot)).unwrap();
         assert!(
             svg.starts_with("<svg") && svg.contains("polyline"),
@@ -180,4 +180,58 @@ fn unknown_models_and_missing_scenarios_are_errors() {
     let out = flop(&["run", "cartpole"]);
     assert!(!out.status.success());
     assert!(text(&out.stderr).contains("no scenario yet"));
+}
+
+#[test]
+fn compare_runs_flop_and_lqr_on_one_scenario() {
+    let dir = scratch("compare");
+    let out = flop(&["compare", "scalar", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let s = text(&out.stdout);
+    assert!(
+        s.contains("FLOP dtau = 0.2962")
+            && s.contains("0.78949")
+            && s.contains("LQR at x_T")
+            && s.contains("0.76060"),
+        "{s}"
+    );
+    for f in [
+        "compare_flop.csv",
+        "compare_lqr.csv",
+        "compare_x.svg",
+        "compare_u.svg",
+    ] {
+        assert!(dir.join("scalar").join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn sweep_is_seeded_and_reproducible() {
+    let dir = scratch("sweep");
+    let args = |seed: &'static str| ["sweep", "scalar", "--runs", "50", "--seed", seed, "--out"];
+    let run = |seed: &'static str| {
+        let mut a: Vec<&str> = args(seed).to_vec();
+        let d = dir.join(seed);
+        let d = d.to_str().unwrap().to_string();
+        a.push(&d);
+        let out = flop(&a);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        (
+            text(&out.stdout)
+                .lines()
+                .filter(|l| !l.starts_with("wrote"))
+                .collect::<Vec<_>>()
+                .join("\n"),
+            std::fs::read_to_string(dir.join(seed).join("scalar/sweep.csv")).unwrap(),
+        )
+    };
+    let (a, csv_a) = run("3");
+    let (b, csv_b) = run("3");
+    let (_, csv_c) = run("4");
+    assert!(a.contains("50 runs") && a.contains("settled"), "{a}");
+    assert_eq!(csv_a, csv_b, "same seed, same campaign");
+    assert_eq!(a, b, "same seed, same summary");
+    assert_ne!(csv_a, csv_c);
+    assert_eq!(csv_a.lines().count(), 51);
+    assert!(dir.join("3/scalar/sweep_J.svg").exists());
 }

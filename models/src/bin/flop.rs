@@ -1,8 +1,11 @@
-//! `flop`: list the models, run a scenario, print the code the macro generates.
+//! `flop`: list the models, run a scenario, compare FLOP with LQR, sweep initial
+//! states, print the code the macro generates.
 //!
 //! ```text
 //! flop list
 //! flop run scalar [--config FILE.toml] [--out DIR] [--print-config]
+//! flop compare scalar [--config FILE.toml] [--out DIR]
+//! flop sweep scalar [--runs 1000] [--seed 0] [--config FILE.toml] [--out DIR]
 //! flop expand cartpole
 //! ```
 
@@ -10,12 +13,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use flop_runtime::{
-    simulate_with, FlopController, Perturbations, Plant, SMatrix, SVector, SensorNoise, SimConfig,
-};
+use flop_runtime::Plant;
 use models::config::Scenario;
-use models::plot::{line_chart, Series};
-use models::scalar::{self, ScalarTanh};
+use models::scalar::ScalarTanh;
+use models::scalar_cli;
 
 #[derive(Parser)]
 #[command(
@@ -46,6 +47,35 @@ enum Command {
         /// Print the scenario's settings as TOML (a starting point for --config) and stop.
         #[arg(long)]
         print_config: bool,
+    },
+    /// FLOP against LQR on the same scenario: one table, overlay plots.
+    Compare {
+        /// The model (see `flop list`).
+        model: String,
+        /// A scenario file (TOML) overriding the built-in defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Where to write the results.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// A Monte Carlo campaign over random initial states, in parallel: statistics and
+    /// a histogram of J.
+    Sweep {
+        /// The model (see `flop list`).
+        model: String,
+        /// Number of runs.
+        #[arg(long, default_value_t = 1000)]
+        runs: usize,
+        /// Seed of the initial-state generator.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// A scenario file (TOML) overriding the built-in defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Where to write the results.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
     },
     /// Print the code `plant!` generates for a model, formatted.
     Expand {
@@ -125,112 +155,28 @@ fn expand(model: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// The scalar scenario's built-in defaults.
-fn scalar_defaults() -> Scenario {
-    let cost = ScalarTanh::default_cost();
-    Scenario {
-        initial_state: vec![scalar::X0],
-        target: vec![cost.target[0]],
-        horizon: scalar::HORIZON,
-        step: scalar::STEP,
-        control_period: scalar::STEP,
-        u_min: vec![f64::NEG_INFINITY],
-        u_max: vec![f64::INFINITY],
-        q: vec![cost.q[(0, 0)]],
-        r: vec![cost.r[(0, 0)]],
-        dtau: -1.0 / scalar::g0(),
-        noise_std: vec![0.0],
-        seed: 0,
-    }
+/// What to do with a scenario.
+enum Action {
+    Run,
+    Compare,
+    Sweep { runs: usize, seed: u64 },
 }
 
-fn run_scalar(s: &Scenario, out: &std::path::Path) -> Result<(), String> {
-    let plant = ScalarTanh::default();
-    let mut cost = ScalarTanh::default_cost();
-    cost.target = SVector::from([s.target[0]]);
-    cost.q = SMatrix::from([[s.q[0]]]);
-    cost.r = SMatrix::from([[s.r[0]]]);
-    cost.dtau = s.dtau;
-    let mut flop = FlopController::new(plant, cost).map_err(|e| e.to_string())?;
-    let u_t = *flop.target_input();
-    let config = SimConfig {
-        control_period: s.control_period,
-        u_min: SVector::from([s.u_min[0]]),
-        u_max: SVector::from([s.u_max[0]]),
-        ..SimConfig::new(s.horizon, s.step)
-    };
-    let extras = Perturbations {
-        noise: (s.noise_std[0] > 0.0).then(|| SensorNoise {
-            std_dev: SVector::from([s.noise_std[0]]),
-            seed: s.seed,
-        }),
-        ..Perturbations::default()
-    };
-    let traj = simulate_with(
-        &plant,
-        &mut flop,
-        SVector::from([s.initial_state[0]]),
-        &cost,
-        &u_t,
-        &config,
-        &extras,
-    )
-    .map_err(|e| e.to_string())?;
-    let band = scalar::SETTLING_FRACTION * (s.initial_state[0] - s.target[0]).abs();
-    let settle = traj.settling_time(&cost.target, band);
-    println!(
-        "scalar (thesis §2.5): x0 = {}, x_T = {}, dtau = {:.6}, horizon {} s",
-        s.initial_state[0], s.target[0], s.dtau, s.horizon
-    );
-    println!("{:>10} {:>12} {:>10}", "J(T)", "settle [s]", "peak |u|");
-    println!(
-        "{:>10.5} {:>12} {:>10.4}",
-        traj.final_cost(),
-        settle.map_or("never".to_string(), |t| format!("{t:.3}")),
-        traj.peak_input()[0]
-    );
-    let dir = out.join("scalar");
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let path = dir.join("run.csv");
-    let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    traj.write_csv(
-        std::io::BufWriter::new(file),
-        &ScalarTanh::STATE_NAMES,
-        &ScalarTanh::INPUT_NAMES,
-    )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
-    println!("wrote {}", path.display());
-    for (file, title, pick) in [
-        ("states.svg", "scalar: state", 0usize),
-        ("inputs.svg", "scalar: input", 1),
-    ] {
-        let points = traj
-            .t
-            .iter()
-            .zip(traj.x.iter().zip(&traj.u))
-            .map(|(&t, (x, u))| (t, if pick == 0 { x[0] } else { u[0] }))
-            .collect();
-        let label = if pick == 0 { "x" } else { "u" };
-        let path = dir.join(file);
-        line_chart(&path, title, "t [s]", label, &[Series { label, points }])?;
-        println!("wrote {}", path.display());
-    }
-    Ok(())
-}
-
-fn run(
+/// Loads the scenario (defaults, then the file, checked whole before anything is
+/// written) and carries out `action`.
+fn scenario(
     model: &str,
     config: Option<PathBuf>,
     out: PathBuf,
     print_config: bool,
+    action: Action,
 ) -> Result<(), String> {
     let m = find(model)?;
     if m.name != "scalar" {
         return Err(format!("`{}` has no scenario yet: {}", m.name, m.scenarios));
     }
-    let defaults = scalar_defaults();
-    // Read and check the whole file before anything is written.
-    let scenario = match &config {
+    let defaults = scalar_cli::defaults();
+    let scenario: Scenario = match &config {
         None => defaults,
         Some(path) => {
             let text =
@@ -249,7 +195,11 @@ fn run(
         print!("{}", scenario.to_toml());
         return Ok(());
     }
-    run_scalar(&scenario, &out)
+    match action {
+        Action::Run => scalar_cli::run(&scenario, &out),
+        Action::Compare => scalar_cli::compare(&scenario, &out),
+        Action::Sweep { runs, seed } => scalar_cli::sweep(&scenario, runs, seed, &out),
+    }
 }
 
 fn main() -> ExitCode {
@@ -264,7 +214,17 @@ fn main() -> ExitCode {
             config,
             out,
             print_config,
-        } => run(&model, config, out, print_config),
+        } => scenario(&model, config, out, print_config, Action::Run),
+        Command::Compare { model, config, out } => {
+            scenario(&model, config, out, false, Action::Compare)
+        }
+        Command::Sweep {
+            model,
+            runs,
+            seed,
+            config,
+            out,
+        } => scenario(&model, config, out, false, Action::Sweep { runs, seed }),
         Command::Expand { model } => expand(&model),
     };
     match result {
