@@ -215,12 +215,17 @@ pub fn lqr<const N: usize, const M: usize>(
 /// The rank of the controllability matrix [B, AB, …, A^(n−1)B] (thesis eq 151), by SVD:
 /// singular values above `rel_tol · σ_max` count (1e-10 is a sensible tolerance for
 /// data known to about 1e-12; the columns are scaled to unit norm first so that powers
-/// of A do not swamp B).
+/// of A do not swamp B). Errors when the data are not finite or the SVD fails.
 pub fn controllability_rank<const N: usize, const M: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,
     rel_tol: f64,
-) -> usize {
+) -> Result<usize, FlopError> {
+    if !a.iter().chain(b.iter()).all(|v| v.is_finite()) {
+        return Err(FlopError::NonFiniteSetting {
+            what: "the controllability data (A, B)",
+        });
+    }
     let mut blocks = Vec::with_capacity(N * M);
     let mut power = *b;
     for _ in 0..N {
@@ -232,9 +237,13 @@ pub fn controllability_rank<const N: usize, const M: usize>(
         power = a * power;
     }
     let c = Mat::<f64>::from_fn(N, N * M, |i, j| blocks[j][i]);
-    let sv = c.singular_values().unwrap_or_default();
+    let sv = c.singular_values().map_err(|_| FlopError::NotConverged {
+        what: "the SVD of the controllability matrix",
+        iterations: 0,
+    })?;
     let max = sv.first().copied().unwrap_or(0.0);
-    sv.iter()
+    Ok(sv
+        .iter()
         .filter(|&&s| s > rel_tol * max && max > 0.0)
-        .count()
+        .count())
 }

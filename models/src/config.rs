@@ -101,8 +101,8 @@ fn line_of(text: &str, offset: usize) -> usize {
 
 impl Scenario {
     /// The scenario as TOML, the starting point `--print-config` writes.
-    pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).unwrap_or_default()
+    pub fn to_toml(&self) -> Result<String, String> {
+        toml::to_string_pretty(self).map_err(|e| format!("cannot write the scenario as TOML: {e}"))
     }
 
     /// Applies a scenario file (its text and name, for errors) over `self`, the model's

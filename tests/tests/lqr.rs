@@ -173,7 +173,7 @@ fn cartpole_linearisation_matches_finite_differences() {
         / (2.0 * h);
     assert!((du - lin.b.column(0)).amax() < 1e-6);
     // The upright cart-pole is controllable, and LQR stabilises its linearisation.
-    assert_eq!(controllability_rank(&lin.a, &lin.b, 1e-10), 4);
+    assert_eq!(controllability_rank(&lin.a, &lin.b, 1e-10).unwrap(), 4);
     let mut cost = CartPole::default_cost();
     cost.q = SMatrix::from_diagonal(&SVector::from([10.0, 1.0, 8.0, 1.0]));
     let design = lqr_design(&plant, &cost).unwrap();
@@ -184,31 +184,31 @@ fn cartpole_linearisation_matches_finite_differences() {
 fn controllability_rank_of_known_systems() {
     let double = SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, 0.0);
     assert_eq!(
-        controllability_rank(&double, &SMatrix::<f64, 2, 1>::new(0.0, 1.0), 1e-10),
+        controllability_rank(&double, &SMatrix::<f64, 2, 1>::new(0.0, 1.0), 1e-10).unwrap(),
         2
     );
     assert_eq!(
-        controllability_rank(&double, &SMatrix::<f64, 2, 1>::new(1.0, 0.0), 1e-10),
+        controllability_rank(&double, &SMatrix::<f64, 2, 1>::new(1.0, 0.0), 1e-10).unwrap(),
         1
     );
     // Two identical decoupled modes driven by one input: rank 1 of 2.
     let same = SMatrix::<f64, 2, 2>::new(-1.0, 0.0, 0.0, -1.0);
     assert_eq!(
-        controllability_rank(&same, &SMatrix::<f64, 2, 1>::new(1.0, 1.0), 1e-10),
+        controllability_rank(&same, &SMatrix::<f64, 2, 1>::new(1.0, 1.0), 1e-10).unwrap(),
         1
     );
     // diag(1, 2, 3) with the third mode unreached: rank 2.
     let a = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::from([1.0, 2.0, 3.0]));
     assert_eq!(
-        controllability_rank(&a, &SMatrix::<f64, 3, 1>::new(1.0, 1.0, 0.0), 1e-10),
+        controllability_rank(&a, &SMatrix::<f64, 3, 1>::new(1.0, 1.0, 0.0), 1e-10).unwrap(),
         2
     );
     assert_eq!(
-        controllability_rank(&a, &SMatrix::<f64, 3, 1>::new(1.0, 1.0, 1.0), 1e-10),
+        controllability_rank(&a, &SMatrix::<f64, 3, 1>::new(1.0, 1.0, 1.0), 1e-10).unwrap(),
         3
     );
     assert_eq!(
-        controllability_rank(&a, &SMatrix::<f64, 3, 1>::zeros(), 1e-10),
+        controllability_rank(&a, &SMatrix::<f64, 3, 1>::zeros(), 1e-10).unwrap(),
         0
     );
 }
@@ -236,4 +236,14 @@ fn lqr_runs_in_the_simulator_and_catches_the_cartpole() {
         "x(T) = {}",
         traj.x.last().unwrap()
     );
+}
+
+#[test]
+fn controllability_of_non_finite_data_is_a_typed_error() {
+    let a = SMatrix::<f64, 2, 2>::new(f64::NAN, 0.0, 0.0, 1.0);
+    let b = SMatrix::<f64, 2, 1>::new(0.0, 1.0);
+    assert!(matches!(
+        controllability_rank(&a, &b, 1e-10),
+        Err(FlopError::NonFiniteSetting { .. })
+    ));
 }

@@ -192,7 +192,7 @@ fn scenario(
         }
     };
     if print_config {
-        print!("{}", scenario.to_toml());
+        print!("{}", scenario.to_toml()?);
         return Ok(());
     }
     match action {
