@@ -135,7 +135,8 @@ fn write_csv(dir: &Path, name: &str, traj: &Trajectory<1, 1>) -> Result<(), Stri
     Ok(())
 }
 
-fn plots(dir: &Path, prefix: &str, runs: &[(&str, &Trajectory<1, 1>)]) -> Result<(), String> {
+/// Plots x(t) and u(t) of `runs` into `dir/{prefix}x.svg` and `dir/{prefix}u.svg`.
+pub fn plots(dir: &Path, prefix: &str, runs: &[(&str, &Trajectory<1, 1>)]) -> Result<(), String> {
     for (axis, pick) in [("x", 0usize), ("u", 1)] {
         let series: Vec<Series> = runs
             .iter()

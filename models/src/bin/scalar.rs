@@ -10,7 +10,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use flop_runtime::{Plant, Trajectory};
-use models::plot::{line_chart, Series};
 use models::scalar::{self, ScalarTanh, Summary};
 
 fn out_dir() -> Result<PathBuf, String> {
@@ -121,36 +120,7 @@ fn run() -> Result<(), String> {
         (best_label.as_str(), &flop_best),
         ("LQR at x_T", &lqr),
     ];
-    for (file, title, axis, pick) in [
-        (
-            "x.svg",
-            "x(t): FLOP against LQR on dx/dt = x tanh x + u",
-            "x",
-            0usize,
-        ),
-        (
-            "u.svg",
-            "u(t): FLOP against LQR on dx/dt = x tanh x + u",
-            "u",
-            1,
-        ),
-    ] {
-        let series: Vec<Series> = runs
-            .iter()
-            .map(|(label, t)| Series {
-                label,
-                points: t
-                    .t
-                    .iter()
-                    .zip(t.x.iter().zip(&t.u))
-                    .map(|(&time, (x, u))| (time, if pick == 0 { x[0] } else { u[0] }))
-                    .collect(),
-            })
-            .collect();
-        let path = dir.join(file);
-        line_chart(&path, title, "t [s]", axis, &series)?;
-        println!("wrote {}", path.display());
-    }
+    models::scalar_cli::plots(&dir, "", &runs)?;
     Ok(())
 }
 
