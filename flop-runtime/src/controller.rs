@@ -86,6 +86,15 @@ impl<const N: usize, const M: usize> STerms<N, M> {
 /// terms' size, max(max|Φ̃_ij|, max|G_ij|): the sum has then cancelled to rounding noise.
 pub const SINGULAR_PIVOT_RATIO: f64 = 1e-12;
 
+/// One step's costate and what the input is computed from.
+struct CostateStep<const N: usize, const M: usize> {
+    lambda: SVector<f64, N>,
+    /// The B in use.
+    b: SMatrix<f64, N, M>,
+    /// The S-weighted law's matrices and z = d + B u_T.
+    weighted: Option<(STerms<N, M>, SVector<f64, N>)>,
+}
+
 /// Which law the cost calls for.
 #[derive(Clone, Copy, Debug)]
 enum Law<const N: usize, const M: usize> {
@@ -134,6 +143,8 @@ pub struct FlopController<P, const N: usize, const M: usize> {
     offset: SVector<f64, N>,
     /// R⁻¹.
     r_inv: SMatrix<f64, M, M>,
+    /// R⁻¹Bᵀ for the fixed B.
+    gain: SMatrix<f64, M, N>,
     law: Law<N, M>,
     /// The last input, the warm start of the input-penalty law's Newton iteration.
     last_input: SVector<f64, M>,
@@ -181,6 +192,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
             g: -SMatrix::identity() / cost.dtau,
             offset: plant.offset() - input_jacobian * x_t,
             r_inv,
+            gain: r_inv * b.transpose(),
             plant,
             cost,
             linearisation,
@@ -266,13 +278,12 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         Ok(())
     }
 
-    /// The linearisation of h(x)·u the law uses at `x`, given φ(x) and h(x) there.
-    fn local(
+    /// B and A of the linearisation of h(x)·u the law uses at `x`, given h(x) there.
+    fn local_ba(
         &self,
         x: &SVector<f64, N>,
-        drift: &SVector<f64, N>,
         h: &SMatrix<f64, N, M>,
-    ) -> LocalModel<N, M> {
+    ) -> (SMatrix<f64, N, M>, SMatrix<f64, N, N>) {
         match self.linearisation {
             InputLinearisation::EveryStep => {
                 let u_bar = if self.last_input.iter().all(|v| v.is_finite()) {
@@ -280,17 +291,33 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
                 } else {
                     self.u_target
                 };
-                LocalModel {
-                    b: *h,
-                    a: self.plant.input_jacobian(x, &u_bar),
-                    d: drift + self.plant.offset(),
-                }
+                (*h, self.plant.input_jacobian(x, &u_bar))
             }
-            _ => LocalModel {
-                b: self.b,
-                a: self.input_jacobian,
-                d: drift + self.input_jacobian * x + self.offset,
-            },
+            _ => (self.b, self.input_jacobian),
+        }
+    }
+
+    /// d = φ(x) + A (x − x̄) + C, the input-free rate of the linearised model (x̄ = x when
+    /// re-linearising, so the A term vanishes). Only the S-weighted law needs it.
+    fn input_free_rate(&self, x: &SVector<f64, N>, drift: &SVector<f64, N>) -> SVector<f64, N> {
+        match self.linearisation {
+            InputLinearisation::EveryStep => drift + self.plant.offset(),
+            _ => drift + self.input_jacobian * x + self.offset,
+        }
+    }
+
+    /// The linearisation of h(x)·u the law uses at `x`, given φ(x) and h(x) there.
+    fn local(
+        &self,
+        x: &SVector<f64, N>,
+        drift: &SVector<f64, N>,
+        h: &SMatrix<f64, N, M>,
+    ) -> LocalModel<N, M> {
+        let (b, a) = self.local_ba(x, h);
+        LocalModel {
+            b,
+            a,
+            d: self.input_free_rate(x, drift),
         }
     }
 
@@ -319,64 +346,71 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         }
     }
 
-    /// The S-weighted law's matrices for the B in use.
-    fn s_terms(
-        &self,
-        local: &LocalModel<N, M>,
-        fixed: &STerms<N, M>,
-    ) -> Result<STerms<N, M>, FlopError> {
-        match self.linearisation {
-            InputLinearisation::EveryStep => STerms::new(&local.b, &self.cost.s, &self.cost.r),
-            _ => Ok(*fixed),
-        }
-    }
-
-    /// The costate λ, with the local model it was computed on.
-    fn costate_and_local(
-        &self,
-        x: &SVector<f64, N>,
-    ) -> Result<(SVector<f64, N>, LocalModel<N, M>), FlopError> {
+    /// The costate λ at `x`, with what the input then needs: B, and for the S-weighted
+    /// law its matrices and z = d + B u_T (computed once per step, here).
+    fn costate_step(&self, x: &SVector<f64, N>) -> Result<CostateStep<N, M>, FlopError> {
         if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(FlopError::NonFiniteState { index, value });
         }
         let eval = self.plant.fused(x);
-        let local = self.local(x, &eval.drift, &eval.input_matrix);
+        let (b, a) = self.local_ba(x, &eval.input_matrix);
         let rhs = self.cost.q * (x - self.cost.target) + eval.penalty_gradient;
-        let phi = eval.phi_jacobian + local.a;
-        let lambda = match &self.law {
+        let phi = eval.phi_jacobian + a;
+        match &self.law {
             Law::Plain | Law::InputPenalty(_) => {
-                self.solve_costate(phi.transpose() + self.g, rhs, &phi)?
+                let lambda = self.solve_costate(phi.transpose() + self.g, rhs, &phi)?;
+                Ok(CostateStep {
+                    lambda,
+                    b,
+                    weighted: None,
+                })
             }
             Law::StateDerivative(fixed) => {
-                let terms = self.s_terms(&local, fixed)?;
-                let z = local.d + local.b * self.u_target;
+                let terms = match self.linearisation {
+                    InputLinearisation::EveryStep => STerms::new(&b, &self.cost.s, &self.cost.r)?,
+                    _ => *fixed,
+                };
+                let z = self.input_free_rate(x, &eval.drift) + b * self.u_target;
                 let system = phi.transpose() * terms.t + self.g;
-                self.solve_costate(system, rhs + phi.transpose() * (terms.w * z), &phi)?
+                let lambda =
+                    self.solve_costate(system, rhs + phi.transpose() * (terms.w * z), &phi)?;
+                Ok(CostateStep {
+                    lambda,
+                    b,
+                    weighted: Some((terms, z)),
+                })
             }
-        };
-        Ok((lambda, local))
+        }
     }
 
     /// The costate λ of the law at `x`: (Φ̃ᵀ + G) λ = Q (x − x_T) + γ(x) for eq 84 and
     /// eq 108-110; [Φ̃ᵀ (I − S B R₁⁻¹ Bᵀ) + G] λ = Q (x − x_T) + γ(x) + Φ̃ᵀ S (I − B R₁⁻¹
     /// Bᵀ S)(d(x) + B u_T) for eq 97.
     pub fn costate(&self, x: &SVector<f64, N>) -> Result<SVector<f64, N>, FlopError> {
-        self.costate_and_local(x).map(|(l, _)| l)
+        self.costate_step(x).map(|step| step.lambda)
     }
 
     /// The FLOP input at state `x`. The input-penalty law starts its Newton iteration
     /// from the previous input, and re-linearisation uses it too, hence `&mut self`.
     pub fn control(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
-        let (lambda, local) = self.costate_and_local(x)?;
-        let u = match &self.law {
-            Law::Plain => self.u_target + self.r_inv * (local.b.transpose() * lambda),
-            Law::StateDerivative(fixed) => {
-                let terms = self.s_terms(&local, fixed)?;
-                let z = local.d + local.b * self.u_target;
-                self.u_target + terms.r1_inv_bt * (lambda - self.cost.s * z)
+        let CostateStep {
+            lambda,
+            b,
+            weighted,
+        } = self.costate_step(x)?;
+        let u = match (&self.law, weighted) {
+            (_, Some((terms, z))) => self.u_target + terms.r1_inv_bt * (lambda - self.cost.s * z),
+            (Law::Plain, None) => match self.linearisation {
+                InputLinearisation::EveryStep => {
+                    self.u_target + self.r_inv * (b.transpose() * lambda)
+                }
+                _ => self.u_target + self.gain * lambda,
+            },
+            (Law::StateDerivative(_), None) => {
+                unreachable!("the S-weighted law always returns its terms")
             }
-            Law::InputPenalty(settings) => {
-                let pull = local.b.transpose() * lambda;
+            (Law::InputPenalty(settings), None) => {
+                let pull = b.transpose() * lambda;
                 let start = if self.last_input.iter().all(|v| v.is_finite()) {
                     self.last_input
                 } else {
