@@ -457,8 +457,8 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         g: f64,
         rhs: SVector<f64, N>,
     ) -> Result<SVector<f64, N>, FlopError> {
-        let (lambda, pivot_ratio) = self.plant.solve_shifted_transpose(phi, g, &rhs);
-        if pivot_ratio > STRUCTURED_PIVOT_RATIO && lambda.iter().all(|v| v.is_finite()) {
+        let (lambda, pivots) = self.plant.solve_shifted_transpose(phi, g, &rhs);
+        if pivots.exceed(STRUCTURED_PIVOT_RATIO) && linalg::all_finite(&lambda) {
             Ok(lambda)
         } else {
             self.solve_costate(phi.transpose() + self.g, rhs, phi)
@@ -468,8 +468,8 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// The costate λ at `x`, with what the input then needs: B, and for the S-weighted
     /// law its matrices and z = d + B u_T (computed once per step, here).
     fn costate_step(&self, x: &SVector<f64, N>) -> Result<CostateStep<N, M>, FlopError> {
-        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(FlopError::NonFiniteState { index, value });
+        if !linalg::all_finite(x) {
+            return Err(non_finite_state(x));
         }
         if self.input_jacobian_is_zero && matches!(self.law, Law::Plain | Law::InputPenalty(_)) {
             let eval = self.plant.fused(x);
@@ -546,12 +546,56 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// from the other laws so that it inlines into the caller's loop.
     #[inline]
     fn control_fixed_b(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
-        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(FlopError::NonFiniteState { index, value });
+        if !linalg::all_finite(x) {
+            return Err(non_finite_state(x));
         }
+        let lambda = match self.g_shift {
+            Some(g) if P::STRUCTURED_SOLVE => {
+                let eval = self.plant.fused(x);
+                let rhs = self.rhs(x, &eval);
+                let (lambda, pivots) =
+                    self.plant
+                        .solve_shifted_transpose(&eval.phi_jacobian, g, &rhs);
+                // Only the entries that reach u need to be finite; the others are
+                // dead code once the input is formed from the reaching ones alone.
+                let reaching_finite = linalg::all_finite_where(&lambda, |i| P::INPUT_ROWS[i]);
+                if pivots.exceed(STRUCTURED_PIVOT_RATIO) && reaching_finite {
+                    lambda
+                } else {
+                    self.pivoted_fixed_b_costate(x)?
+                }
+            }
+            _ => self.pivoted_fixed_b_costate(x)?,
+        };
+        self.finish(self.input_from_costate(&lambda))
+    }
+
+    /// u_T + R⁻¹Bᵀλ over the costate entries that can reach the input
+    /// ([`Plant::INPUT_ROWS`]): the others multiply zero columns of R⁻¹Bᵀ.
+    #[inline]
+    fn input_from_costate(&self, lambda: &SVector<f64, N>) -> SVector<f64, M> {
+        let mut u = self.u_target;
+        for i in 0..N {
+            if P::INPUT_ROWS[i] {
+                u += self.gain.column(i) * lambda[i];
+            }
+        }
+        u
+    }
+
+    /// λ of eq 84 with B fixed by the pivoted solve, from a fresh evaluation at `x`.
+    /// Out of line on purpose: the structured path above then keeps nothing alive for
+    /// it (the fused evaluation is recomputed here, on the rare step whose structured
+    /// elimination was refused), which spared that path its spills to the stack.
+    #[inline(never)]
+    fn pivoted_fixed_b_costate(&self, x: &SVector<f64, N>) -> Result<SVector<f64, N>, FlopError> {
         let eval = self.plant.fused(x);
-        let u = self.u_target + self.gain * self.fixed_b_costate(x, &eval)?;
-        self.finish(u)
+        let rhs = self.rhs(x, &eval);
+        self.solve_costate(
+            eval.phi_jacobian.transpose() + self.g,
+            rhs,
+            &eval.phi_jacobian,
+        )
     }
 
     /// Every other law and linearisation.
@@ -599,11 +643,13 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// the last input.
     #[inline]
     fn finish(&mut self, u: SVector<f64, M>) -> Result<SVector<f64, M>, FlopError> {
-        if !u.iter().all(|v| v.is_finite()) {
+        if !linalg::all_finite(&u) {
             return Err(FlopError::NonFiniteOutput);
         }
         let u = match &self.input_limits {
-            Some((lower, upper)) => u.zip_zip_map(lower, upper, |v, lo, hi| v.clamp(lo, hi)),
+            // max then min, not `clamp`: the limits were checked when set, and this
+            // keeps the step free of `clamp`'s panic path.
+            Some((lower, upper)) => u.zip_zip_map(lower, upper, |v, lo, hi| v.max(lo).min(hi)),
             None => u,
         };
         self.last_input = u;
@@ -642,4 +688,18 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for FlopCo
     fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
         FlopController::control(self, x)
     }
+}
+
+/// The error for a state with a non-finite entry: the first such entry. Out of line
+/// and cold, so that the control step's check is one branch-free test.
+#[cold]
+#[inline(never)]
+fn non_finite_state<const N: usize>(x: &SVector<f64, N>) -> FlopError {
+    let (index, value) = x
+        .iter()
+        .copied()
+        .enumerate()
+        .find(|(_, v)| !v.is_finite())
+        .unwrap_or((0, f64::NAN));
+    FlopError::NonFiniteState { index, value }
 }

@@ -53,7 +53,7 @@ pub use lqr::LinearFeedback;
 pub use lqr::{lqr_design, LqrDesign};
 pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
-pub use plant::{CostSpec, FusedEval, Plant};
+pub use plant::{CostSpec, FusedEval, Pivots, Plant};
 #[cfg(feature = "std")]
 pub use sim::{
     simulate, simulate_with, Disturbance, DisturbanceKind, Integrator, Perturbations, SensorNoise,

@@ -17,6 +17,28 @@
 use crate::math::Real as _;
 use nalgebra::{SMatrix, SVector};
 
+/// Whether every entry of `m` for which `counts(index)` holds is finite, without a
+/// branch per entry: v·0 is ±0 for a finite v and NaN for ±inf or NaN, so the sum of
+/// those products is 0 exactly when every counted entry is finite. The control step's
+/// checks use it in place of `iter().all(is_finite)`, whose early exits cost a compare
+/// and a branch per entry.
+#[inline]
+pub fn all_finite_where<const R: usize, const C: usize>(
+    m: &SMatrix<f64, R, C>,
+    counts: impl Fn(usize) -> bool,
+) -> bool {
+    m.iter().enumerate().fold(
+        0.0,
+        |acc, (k, &v)| if counts(k) { acc + v * 0.0 } else { acc },
+    ) == 0.0
+}
+
+/// Whether every entry of `m` is finite: [`all_finite_where`] over all of them.
+#[inline]
+pub fn all_finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> bool {
+    all_finite_where(m, |_| true)
+}
+
 /// Solves `a · y = b` by Gaussian elimination with partial pivoting. Returns the solution
 /// and the smallest |pivot| (0 when `a` is exactly singular): compared with the size of
 /// the entries, a cheap indicator of near-singularity.

@@ -90,14 +90,21 @@ pub trait Plant<const N: usize, const M: usize> {
         eval
     }
 
+    /// Which rows of h(x) can be non-zero: `false` at row i promises that h_i(x) = 0
+    /// for every x, so that no input acts on state i directly and λ_i never reaches
+    /// u = u_T + R⁻¹Bᵀλ. `plant!` emits the structural pattern; the default claims
+    /// nothing. `FlopController` skips the costate entries that cannot reach the input.
+    const INPUT_ROWS: [bool; N] = [true; N];
+
     /// Whether [`Plant::solve_shifted_transpose`] is an elimination planned for the
     /// plant's sparsity, without pivoting (what `plant!` emits), rather than the pivoted
     /// default.
     const STRUCTURED_SOLVE: bool = false;
 
     /// Solves (Φ̃ᵀ + g I) λ = rhs, for a Φ̃ with the sparsity of Φ + ∂(h u)/∂x; returns λ
-    /// and the smallest |pivot| over the size of the terms, max(|g|, max |Φ̃_ij|) (a
-    /// pivot that cancelled to rounding noise is small against them). The default is the
+    /// and its [`Pivots`]: the smallest |pivot| and the size of the terms,
+    /// max(|g|, max |Φ̃_ij|) (a pivot that cancelled to rounding noise is small against
+    /// them). The default is the
     /// pivoted solve of
     /// [`crate::linalg::solve`]; `plant!` emits a straight-line elimination that skips
     /// the structural zeros and does not pivot, so callers check the pivot and fall
@@ -107,10 +114,38 @@ pub trait Plant<const N: usize, const M: usize> {
         phi: &SMatrix<f64, N, N>,
         g: f64,
         rhs: &SVector<f64, N>,
-    ) -> (SVector<f64, N>, f64) {
+    ) -> (SVector<f64, N>, Pivots) {
         let scale = phi.amax().max(g.abs());
-        let (lambda, pivot) =
+        let (lambda, smallest) =
             crate::linalg::solve(phi.transpose() + SMatrix::<f64, N, N>::identity() * g, *rhs);
-        (lambda, if scale > 0.0 { pivot / scale } else { 0.0 })
+        (lambda, Pivots { smallest, scale })
+    }
+}
+
+/// The pivots of an elimination, against the size of the matrix's terms: what a
+/// caller needs to judge whether to trust an elimination that did not pivot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pivots {
+    /// The smallest |pivot| (0 for an exactly singular matrix).
+    pub smallest: f64,
+    /// The size of the terms, max |entry|.
+    pub scale: f64,
+}
+
+impl Pivots {
+    /// smallest / scale: 0 for a zero matrix.
+    pub fn ratio(&self) -> f64 {
+        if self.scale > 0.0 {
+            self.smallest / self.scale
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether [`Pivots::ratio`] exceeds `ratio`, tested without the division (the
+    /// control step makes this test every time). False for NaN pivots.
+    #[inline]
+    pub fn exceed(&self, ratio: f64) -> bool {
+        self.smallest > ratio * self.scale
     }
 }

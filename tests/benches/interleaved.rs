@@ -3,7 +3,8 @@
 //! that steals the CPU for a second slows every variant of the rounds it hits alike, so
 //! the ratios hold where criterion's sequential runs drift.
 //!
-//! `cargo bench -p tests --bench interleaved [-- ROUNDS]` (default 400 rounds).
+//! `cargo bench -p tests --bench interleaved [-- ROUNDS] [cartpole|scalar|car …]` (default
+//! 400 rounds, every model).
 
 #[path = "reference/cartpole.rs"]
 mod reference;
@@ -61,8 +62,11 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
-/// Prints median, 10 % and 90 % per variant, and the ratios of the medians to the
-/// variants at `base` and `floor`.
+/// Prints median, 10 % and 90 % per variant, and its ratios to the variants at `base`
+/// and `floor`. A ratio is the median over rounds of the two variants' times in that
+/// round: the variants of one round ran within milliseconds of each other, under the
+/// same host, so a round the host slowed down slows both sides of its ratio alike,
+/// where a ratio of overall medians would mix slowed and quiet rounds.
 fn report(
     title: &str,
     variants: &[(&str, Pass)],
@@ -70,21 +74,32 @@ fn report(
     base: usize,
     floor: usize,
 ) {
-    let medians: Vec<f64> = samples.iter_mut().map(|s| quantile(s, 0.5)).collect();
+    let paired = |k: usize, to: usize| {
+        let mut r: Vec<f64> = samples[k]
+            .iter()
+            .zip(&samples[to])
+            .map(|(a, b)| a / b)
+            .collect();
+        quantile(&mut r, 0.5)
+    };
+    let ratios: Vec<(f64, f64)> = (0..variants.len())
+        .map(|k| (paired(k, base), paired(k, floor)))
+        .collect();
     println!("\n{title}");
     println!(
         "{:<44} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "variant", "median ns", "10 %", "90 %", "÷ base", "÷ floor"
     );
     for (k, (name, _)) in variants.iter().enumerate() {
+        let median = quantile(&mut samples[k], 0.5);
         println!(
             "{:<44} {:>9.1} {:>9.1} {:>9.1} {:>9.2} {:>9.2}",
             name,
-            medians[k],
+            median,
             quantile(&mut samples[k], 0.1),
             quantile(&mut samples[k], 0.9),
-            medians[k] / medians[base],
-            medians[k] / medians[floor]
+            ratios[k].0,
+            ratios[k].1
         );
     }
 }
@@ -334,7 +349,19 @@ fn main() {
         .skip(1)
         .find_map(|a| a.parse().ok())
         .unwrap_or(400);
-    cartpole(rounds);
-    scalar(rounds);
-    car(rounds);
+    // Any other word picks the models to run (`cartpole`, `scalar`, `car`); none runs all.
+    let picked: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| ["cartpole", "scalar", "car"].contains(&a.as_str()))
+        .collect();
+    let runs = |name: &str| picked.is_empty() || picked.iter().any(|p| p == name);
+    if runs("cartpole") {
+        cartpole(rounds);
+    }
+    if runs("scalar") {
+        scalar(rounds);
+    }
+    if runs("car") {
+        car(rounds);
+    }
 }

@@ -54,9 +54,11 @@ fn worst<P: Plant<N, M>, const N: usize, const M: usize>(
         let phi = plant.drift_jacobian(&x) + plant.input_jacobian(&x, &u);
         let g = -1.0 / rng.gen_range(0.01..2.0);
         let rhs = SVector::<f64, N>::from_fn(|_, _| rng.gen_range(-10.0..10.0));
-        let (planned, ratio) = plant.solve_shifted_transpose(&phi, g, &rhs);
+        let (planned, pivots) = plant.solve_shifted_transpose(&phi, g, &rhs);
         let (pivoted, _) = linalg::solve(phi.transpose() + SMatrix::identity() * g, rhs);
-        if ratio > flop_runtime::controller::STRUCTURED_PIVOT_RATIO {
+        let threshold = flop_runtime::controller::STRUCTURED_PIVOT_RATIO;
+        assert_eq!(pivots.exceed(threshold), pivots.ratio() > threshold);
+        if pivots.exceed(threshold) {
             trusted += 1;
             let scale = pivoted.amax().max(1.0);
             worst = worst.max((planned - pivoted).amax() / scale);
@@ -123,8 +125,9 @@ fn a_vanishing_pivot_falls_back_to_the_pivoted_solve() {
     cost.dtau = 1.0 / plant.params.k; // g = −k: the planned first pivot is 0
     let x = SVector::from([0.3, -0.2]);
     let phi = plant.drift_jacobian(&x);
-    let (_, ratio) = plant.solve_shifted_transpose(&phi, -plant.params.k, &x);
-    assert_eq!(ratio, 0.0);
+    let (_, pivots) = plant.solve_shifted_transpose(&phi, -plant.params.k, &x);
+    assert_eq!(pivots.ratio(), 0.0);
+    assert!(!pivots.exceed(0.0));
     let mut flop = FlopController::new(plant, cost).expect("controller");
     let u = flop.control(&x).expect("the pivoted solve handles it")[0];
     let (lambda, _) = linalg::solve(

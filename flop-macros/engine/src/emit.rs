@@ -15,6 +15,7 @@ use quote::{format_ident, quote};
 use crate::derive::Derived;
 use crate::graph::{Binary, Cmp, Id, Node, Unary, Var};
 use crate::lower::Model;
+use crate::reciprocal::share_reciprocals;
 
 /// Names the generated functions use for their own arguments and results.
 const INTERNAL: &[&str] = &["state", "input", "out", "self", "Self"];
@@ -322,8 +323,10 @@ fn vector(lets: Vec<TokenStream>, exprs: Vec<TokenStream>, len: usize) -> TokenS
     }
 }
 
-fn matrix(body: &mut Body, entries: &[Vec<Id>], rows: usize, cols: usize) -> TokenStream {
-    let roots: Vec<Id> = entries.iter().flatten().copied().collect();
+fn matrix(model: &mut Model, entries: &[Vec<Id>], rows: usize, cols: usize) -> TokenStream {
+    let flat: Vec<Id> = entries.iter().flatten().copied().collect();
+    let roots = share_reciprocals(model, &flat);
+    let mut body = Body::new(model);
     let (lets, exprs) = body.emit(&roots);
     let mut sets = Vec::new();
     for (k, e) in exprs.into_iter().enumerate() {
@@ -374,34 +377,21 @@ fn matrix_literal(m: &[Vec<f64>]) -> TokenStream {
 }
 
 /// The generated plant items: params struct, plant struct and its `Plant` impl.
-pub fn emit(model: &Model, derived: &Derived) -> TokenStream {
-    let n = Literal::usize_unsuffixed(model.states.len());
-    let m = Literal::usize_unsuffixed(model.inputs.len());
+pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
     let (nn, mm) = (model.states.len(), model.inputs.len());
-    let name = &model.name;
-    let vis = &model.vis;
-    let attrs = &model.attrs;
-    let params_struct = params_items(model);
-    let params_name = format_ident!("{}Params", name);
-    let plant_name = name.to_string();
-    let state_names = model.states.iter().map(|s| s.to_string());
-    let input_names = model.inputs.iter().map(|s| s.to_string());
-
-    let mut equations: Vec<String> = vec![" Dynamics, as written:".into(), String::new()];
-    equations.extend(model.equations.iter().map(|e| format!(" - `{e}`")));
-    let equations_doc = doc_lines(&equations);
-
-    let dynamics = vector_fn(model, &model.f, nn);
+    // The bodies first: each may add nodes (shared reciprocals) to the graph.
+    let f = model.f.clone();
+    let dynamics = vector_fn(model, &f, nn);
     let phi = vector_fn(model, &derived.phi, nn);
     let offset = vector_fn(model, &derived.c, nn);
-    let h = matrix(&mut Body::new(model), &derived.h, nn, mm);
-    let phi_jac = matrix(&mut Body::new(model), &derived.phi_jac, nn, nn);
-    let hu_jac = matrix(&mut Body::new(model), &derived.hu_jac, nn, nn);
+    let h = matrix(model, &derived.h, nn, mm);
+    let phi_jac = matrix(model, &derived.phi_jac, nn, nn);
+    let hu_jac = matrix(model, &derived.hu_jac, nn, nn);
     let penalty = scalar_fn(model, model.cost.penalty);
     let gamma = vector_fn(model, &derived.gamma, nn);
     let gu = scalar_fn(model, model.cost.input_penalty);
     let gu_grad = vector_fn(model, &derived.gu_grad, mm);
-    let gu_hess = matrix(&mut Body::new(model), &derived.gu_hess, mm, mm);
+    let gu_hess = matrix(model, &derived.gu_hess, mm, mm);
 
     // The fused evaluations: one body each, all temporaries shared.
     let fused = fused_body(model, &derived.fused_roots());
@@ -421,6 +411,22 @@ pub fn emit(model: &Model, derived: &Derived) -> TokenStream {
         fused_body(model, &derived.relinearised_roots())
     };
 
+    let model: &Model = model;
+    let n = Literal::usize_unsuffixed(nn);
+    let m = Literal::usize_unsuffixed(mm);
+    let name = &model.name;
+    let vis = &model.vis;
+    let attrs = &model.attrs;
+    let params_struct = params_items(model);
+    let params_name = format_ident!("{}Params", name);
+    let plant_name = name.to_string();
+    let state_names = model.states.iter().map(|s| s.to_string());
+    let input_names = model.inputs.iter().map(|s| s.to_string());
+
+    let mut equations: Vec<String> = vec![" Dynamics, as written:".into(), String::new()];
+    equations.extend(model.equations.iter().map(|e| format!(" - `{e}`")));
+    let equations_doc = doc_lines(&equations);
+
     // Which entries of Φ̃ = Φ + ∂(h u)/∂x can be non-zero: the structure of the costate
     // system, planned into a straight-line elimination.
     let phi_tilde: Vec<Vec<bool>> = (0..nn)
@@ -435,6 +441,11 @@ pub fn emit(model: &Model, derived: &Derived) -> TokenStream {
         .collect();
     let structured_solve = crate::solve::emit_solve(&phi_tilde);
 
+    // Rows of h that are zero for every x: no input reaches those states directly.
+    let input_rows = derived
+        .h
+        .iter()
+        .map(|row| row.iter().any(|&id| model.graph.as_const(id) != Some(0.0)));
     let has_gu = model.graph.as_const(model.cost.input_penalty) != Some(0.0);
     let target = model.cost.target.iter().map(|&v| render_const(v).0);
     let q = matrix_literal(&model.cost.q);
@@ -571,12 +582,14 @@ pub fn emit(model: &Model, derived: &Derived) -> TokenStream {
                 #relinearised
             }
 
+            const INPUT_ROWS: [bool; #n] = [#(#input_rows),*];
+
             const STRUCTURED_SOLVE: bool = true;
 
             /// (Φ̃ᵀ + g I) λ = rhs by an elimination planned for this plant's sparsity,
-            /// without pivoting; returns λ and the smallest |pivot|.
+            /// without pivoting; returns λ, the smallest |pivot| and the size of the terms.
             #[inline]
-            fn solve_shifted_transpose(&self, phi: &::flop_runtime::SMatrix<f64, #n, #n>, g: f64, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, f64) {
+            fn solve_shifted_transpose(&self, phi: &::flop_runtime::SMatrix<f64, #n, #n>, g: f64, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
                 #structured_solve
             }
         }
@@ -586,7 +599,9 @@ pub fn emit(model: &Model, derived: &Derived) -> TokenStream {
 /// A fused evaluation's body from its roots (φ, a Jacobian, h and γ, in the order of
 /// [`crate::derive::Derived::fused_roots`]): one straight-line body sharing every
 /// temporary, returning a `FusedEval`.
-fn fused_body(model: &Model, roots: &[Id]) -> TokenStream {
+fn fused_body(model: &mut Model, roots: &[Id]) -> TokenStream {
+    let roots = &share_reciprocals(model, roots)[..];
+    let model: &Model = model;
     let (nn, mm) = (model.states.len(), model.inputs.len());
     let (n, m) = (Literal::usize_unsuffixed(nn), Literal::usize_unsuffixed(mm));
     let mut body = Body::new(model);
@@ -633,15 +648,17 @@ fn fused_body(model: &Model, roots: &[Id]) -> TokenStream {
     }
 }
 
-fn vector_fn(model: &Model, roots: &[Id], len: usize) -> TokenStream {
+fn vector_fn(model: &mut Model, roots: &[Id], len: usize) -> TokenStream {
+    let roots = share_reciprocals(model, roots);
     let mut body = Body::new(model);
-    let (lets, exprs) = body.emit(roots);
+    let (lets, exprs) = body.emit(&roots);
     vector(lets, exprs, len)
 }
 
-fn scalar_fn(model: &Model, root: Id) -> TokenStream {
+fn scalar_fn(model: &mut Model, root: Id) -> TokenStream {
+    let roots = share_reciprocals(model, &[root]);
     let mut body = Body::new(model);
-    let (lets, mut exprs) = body.emit(&[root]);
+    let (lets, mut exprs) = body.emit(&roots);
     let e = exprs.pop().unwrap_or_else(|| quote!(0.0));
     quote! { #(#lets)* #e }
 }

@@ -7,8 +7,9 @@
 //! 3. [`mod@derive`]: the control-affine split and every Jacobian, by forward-mode
 //!    differentiation ([`diff`]) on the graph, with simplification and sharing of
 //!    equal subexpressions built into the graph's constructors;
-//! 4. [`emit`]: straight-line Rust for each generated function, including the
-//!    structure-aware costate solve planned by [`solve`].
+//! 4. [`emit`]: straight-line Rust for each generated function, with one shared
+//!    reciprocal per repeated divisor ([`reciprocal`]), including the structure-aware
+//!    costate solve planned by [`solve`].
 //!
 //! [`expand`] runs the whole pipeline and never panics: every problem becomes a
 //! `compile_error!` pointing at the user's tokens, next to a stub of the generated
@@ -25,6 +26,7 @@ pub mod diff;
 pub mod emit;
 pub mod graph;
 pub mod lower;
+pub mod reciprocal;
 pub mod solve;
 
 use proc_macro2::TokenStream;
@@ -64,7 +66,7 @@ pub fn analyse(input: TokenStream) -> Result<Analysis, Failure> {
 /// Expands a `plant!` invocation: the generated items, or the errors and a stub.
 pub fn expand(input: TokenStream) -> TokenStream {
     match analyse(input) {
-        Ok(a) => emit::emit(&a.model, &a.derived),
+        Ok(mut a) => emit::emit(&mut a.model, &a.derived),
         Err((errors, model)) => {
             let errors = errors.iter().map(syn::Error::to_compile_error);
             let stub = model.as_deref().map(emit::stub);

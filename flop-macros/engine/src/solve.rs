@@ -69,8 +69,8 @@ fn a(i: usize, j: usize) -> Ident {
     format_ident!("a_{}_{}", i, j)
 }
 
-/// The body of `solve_shifted_transpose(&self, phi, g, rhs) -> (SVector, f64)` for the
-/// pattern of Φ̃: the solution, and the smallest |pivot| over the size of the terms,
+/// The body of `solve_shifted_transpose(&self, phi, g, rhs) -> (SVector, Pivots)` for
+/// the pattern of Φ̃: the solution, the smallest |pivot| and the size of the terms,
 /// max(|g|, max |Φ̃_ij|).
 pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
     let pattern = system_pattern(phi_tilde);
@@ -165,6 +165,9 @@ pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
     let len = Literal::usize_unsuffixed(n);
     quote! {
         #(#code)*
-        (::flop_runtime::SVector::<f64, #len>::from([#(#ys),*]), (#min) / scale)
+        (
+            ::flop_runtime::SVector::<f64, #len>::from([#(#ys),*]),
+            ::flop_runtime::Pivots { smallest: #min, scale },
+        )
     }
 }

@@ -181,9 +181,12 @@ pub fn check_model<P: Transcribed<N, M>, const N: usize, const M: usize>(
         worst.fd = worst.fd.max(e);
         assert!(e <= tol_fd, "{}", ctx("∇²g(u) vs finite differences", e));
 
-        // The fused evaluation equals the separate functions.
+        // The fused evaluation equals the separate functions, to rounding: each body
+        // shares the reciprocals of its own repeated divisors, so a quotient may be
+        // a·(1/d) in one body and a/d in another.
         let fused = plant.fused(&x);
-        assert_eq!(fused.drift, plant.drift(&x), "{}", ctx("fused φ", 0.0));
+        let e = worst_matrix(&fused.drift, &plant.drift(&x));
+        assert!(e <= tol_dual, "{}", ctx("fused φ", e));
         assert!(
             worst_matrix(&fused.phi_jacobian, &phi) <= 1e-15,
             "{}",

@@ -1,0 +1,171 @@
+//! Reciprocal sharing: one division per divisor in each generated body.
+//!
+//! Differentiating a quotient a/d yields more quotients by the same d (the quotient
+//! rule's a′/d − (a/d)·d′/d), and a plant often divides several terms by one
+//! denominator (the cart-pole's M + m sin²θ). A division costs about four times a
+//! multiplication in throughput and, worse, 13-20 cycles of latency, and the
+//! compiler may not replace `a / d` by `a * (1 / d)` because the result can differ in
+//! the last bit. A hand-written controller makes that trade by hand (`inv_den`), so
+//! the generator makes it too: within the roots of one body, every division by a
+//! divisor that two or more divisions share becomes a product with one shared
+//! reciprocal.
+//!
+//! The cost is one more rounding: a·(1/d) is within 2 ulp of a/d instead of 0.5 ulp,
+//! far below the 1e-13 to which the derivatives are checked against num-dual.
+//! Constant divisors are left alone (the constant folding already handles 1/c where
+//! both sides are constant, and a division by a literal is the user's spelling).
+
+use std::collections::HashMap;
+
+use crate::graph::{Binary, Id, Node, Var};
+use crate::lower::Model;
+
+/// The roots of a body rewritten so that each non-constant divisor that two or more
+/// divisions of the body share is inverted once. Returns `roots` unchanged when no
+/// divisor is shared. New nodes are added to the model's graph; a user's `let` name
+/// follows its node to the rewritten one.
+pub fn share_reciprocals(model: &mut Model, roots: &[Id]) -> Vec<Id> {
+    let g = &model.graph;
+    let cone = g.cone(roots);
+    let mut divisions: HashMap<Id, usize> = HashMap::new();
+    for &id in &cone {
+        if let Node::Binary(Binary::Div, _, d) = g.node(id) {
+            if g.as_const(d).is_none() {
+                *divisions.entry(d).or_default() += 1;
+            }
+        }
+    }
+    if divisions.values().all(|&n| n < 2) {
+        return roots.to_vec();
+    }
+    let one = model.graph.constant(1.0);
+    // The cone is in ascending id order, children before parents, so every child's
+    // image is known when its parent is rebuilt.
+    let mut image: HashMap<Id, Id> = HashMap::with_capacity(cone.len());
+    for &id in &cone {
+        let node = model.graph.node(id);
+        let m = |c: Id| image[&c];
+        let graph = &mut model.graph;
+        let new = match node {
+            Node::Binary(Binary::Div, a, d) if divisions.get(&d).is_some_and(|&n| n >= 2) => {
+                let reciprocal = graph.div(one, m(d));
+                if let Some(name) = divisor_name(model, d) {
+                    model
+                        .hints
+                        .entry(reciprocal)
+                        .or_insert(format!("inv_{name}"));
+                }
+                model.graph.mul(m(a), reciprocal)
+            }
+            _ if node.children().iter().all(|&c| image[&c] == c) => id,
+            Node::Const(_) | Node::Var(_) => id,
+            Node::Unary(op, a) => graph.unary(op, m(a)),
+            Node::Binary(op, a, b) => graph.build_binary(op, m(a), m(b)),
+            Node::Powi(a, n) => graph.powi(m(a), n),
+            Node::Select {
+                cmp,
+                lhs,
+                rhs,
+                then,
+                otherwise,
+            } => graph.select(cmp, m(lhs), m(rhs), m(then), m(otherwise)),
+        };
+        if new != id {
+            if let Some(hint) = model.hints.get(&id).cloned() {
+                model.hints.entry(new).or_insert(hint);
+            }
+        }
+        image.insert(id, new);
+    }
+    roots.iter().map(|r| image[r]).collect()
+}
+
+/// The name a reader knows the divisor by: its `let` name, or the state, input or
+/// parameter it is.
+fn divisor_name(model: &Model, d: Id) -> Option<String> {
+    if let Some(hint) = model.hints.get(&d) {
+        return Some(hint.clone());
+    }
+    match model.graph.node(d) {
+        Node::Var(Var::State(i)) => Some(model.states[i].to_string()),
+        Node::Var(Var::Input(i)) => Some(model.inputs[i].to_string()),
+        Node::Var(Var::Param(i)) => Some(model.params[i].0.to_string()),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(src: proc_macro2::TokenStream) -> crate::Analysis {
+        match crate::analyse(src) {
+            Ok(a) => a,
+            Err((errors, _)) => panic!(
+                "{:?}",
+                errors.iter().map(|e| e.to_string()).collect::<Vec<_>>()
+            ),
+        }
+    }
+
+    fn divisions(model: &Model, roots: &[Id]) -> usize {
+        model
+            .graph
+            .cone(roots)
+            .into_iter()
+            .filter(|&id| matches!(model.graph.node(id), Node::Binary(Binary::Div, ..)))
+            .count()
+    }
+
+    #[test]
+    fn a_shared_divisor_is_inverted_once_and_the_values_agree() {
+        let mut a = model(quote::quote! {
+            pub P {
+                params { m: 2.0 }
+                state { x, y }
+                input { u }
+                dynamics {
+                    let den = m + x * x;
+                    der(x) = y / den + u;
+                    der(y) = x * y / den - x.sin() / den;
+                }
+                cost {
+                    target { x: 0.0, y: 0.0 }
+                    Q = diag(1.0, 1.0);
+                    R = diag(1.0);
+                    dtau = 0.1;
+                }
+            }
+        });
+        let roots = a.derived.fused_roots();
+        let before = divisions(&a.model, &roots);
+        let shared = share_reciprocals(&mut a.model, &roots);
+        assert!(
+            before >= 3,
+            "the quotient rule makes several divisions: {before}"
+        );
+        assert_eq!(divisions(&a.model, &shared), 1, "one reciprocal of den");
+        let env = |v: Var| match v {
+            Var::State(0) => 0.7,
+            Var::State(1) => -1.3,
+            Var::Param(0) => 2.0,
+            _ => 0.0,
+        };
+        let (old, new) = (
+            a.model.graph.eval(&roots, &env),
+            a.model.graph.eval(&shared, &env),
+        );
+        for (o, n) in old.iter().zip(&new) {
+            assert!(
+                (o - n).abs() <= 4.0 * f64::EPSILON * o.abs().max(1e-300),
+                "{o} vs {n}"
+            );
+        }
+        // The user's name follows the rewritten node, and a body without shared
+        // divisors comes back as it was.
+        assert!(a.model.hints.values().any(|h| h == "den"));
+        assert!(a.model.hints.values().any(|h| h == "inv_den"));
+        let single = [a.model.f[0]];
+        assert_eq!(share_reciprocals(&mut a.model, &single), single);
+    }
+}
