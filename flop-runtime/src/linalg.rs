@@ -230,6 +230,25 @@ mod tests {
     use super::*;
 
     #[test]
+    fn all_finite_tells_every_non_finite_value_and_only_those() {
+        let ok = SVector::from([0.0, -0.0, 1e308, -1e308, f64::MIN_POSITIVE, 5e-324]);
+        assert!(
+            all_finite(&ok),
+            "huge, tiny and signed-zero entries are finite"
+        );
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..6 {
+                let mut v = ok;
+                v[k] = bad;
+                assert!(!all_finite(&v), "{bad} at {k}");
+                // Not counted: ignored; counted: seen.
+                assert!(all_finite_where(&v, |i| i != k));
+                assert!(!all_finite_where(&v, |i| i == k));
+            }
+        }
+    }
+
+    #[test]
     fn solve_matches_a_known_system() {
         let a = SMatrix::<f64, 3, 3>::new(0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0);
         let y = SVector::<f64, 3>::new(1.0, -2.0, 0.5);

@@ -270,6 +270,30 @@ fn bad_states_are_typed_errors_not_nans() {
         flop.control(&SVector::from([f64::INFINITY])),
         Err(FlopError::NonFiniteState { index: 0, .. })
     ));
+    // On the cart-pole's fast path (structured solve, INPUT_ROWS): the first bad entry
+    // is named, whichever it is, and a state entry whose costate cannot reach u is
+    // still checked.
+    let mut eq84 = CartPole::default_cost();
+    eq84.s = SMatrix::zeros();
+    assert_eq!(
+        <CartPole as Plant<4, 1>>::INPUT_ROWS,
+        [false, false, true, true],
+        "the force acts on v and ω only"
+    );
+    let mut cart = FlopController::new(CartPole::default(), eq84).unwrap();
+    for index in 0..4 {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut x = SVector::from([0.1, 0.2, 0.3, 0.4]);
+            x[index] = bad;
+            match cart.control(&x) {
+                Err(FlopError::NonFiniteState { index: i, value }) => {
+                    assert_eq!(i, index);
+                    assert!(value.is_nan() == bad.is_nan());
+                }
+                other => panic!("{other:?} for {bad} at {index}"),
+            }
+        }
+    }
     // x tanh x overflows nothing here, but a huge state makes the law's output huge,
     // still finite or reported.
     match flop.control(&SVector::from([1e300])) {
