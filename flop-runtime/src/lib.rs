@@ -36,6 +36,8 @@ pub mod input_solve;
 pub mod linalg;
 pub mod lqr;
 pub mod math;
+#[cfg(feature = "std")]
+pub mod nmpc;
 pub mod plant;
 #[cfg(feature = "std")]
 pub mod riccati;
@@ -53,6 +55,8 @@ pub use lqr::LinearFeedback;
 pub use lqr::{lqr_design, LqrDesign};
 pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
+#[cfg(feature = "std")]
+pub use nmpc::{Nmpc, NmpcReport, NmpcSettings};
 pub use plant::{CostSpec, FusedEval, Pivots, Plant};
 #[cfg(feature = "std")]
 pub use sim::{

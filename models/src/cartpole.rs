@@ -18,8 +18,8 @@ use std::f64::consts::PI;
 use flop_runtime::plant;
 use flop_runtime::{
     lqr_design, simulate_with, Controller, CostSpec, Disturbance, DisturbanceKind, FlopController,
-    FlopError, LinearFeedback, Perturbations, Plant, SMatrix, SVector, SensorNoise, SimConfig,
-    SimError, Trajectory,
+    FlopError, LinearFeedback, Nmpc, NmpcSettings, Perturbations, Plant, SMatrix, SVector,
+    SensorNoise, SimConfig, SimError, Trajectory,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -205,6 +205,33 @@ pub enum Law {
     Flop,
     /// The energy method with the LQR catch, τ = 0.01 s.
     Energy,
+    /// The NMPC baseline ([`nmpc_controller`]) with FLOP's cost, τ = 0.1 s as FLOP.
+    Nmpc,
+}
+
+/// The NMPC baseline's prediction: intervals of one control period (10 ms).
+pub const NMPC_INTERVALS: usize = 100;
+
+/// The NMPC baseline's settings: [`NMPC_INTERVALS`] intervals of the control period,
+/// one Euler step each, the force limit as input bounds, the terminal weight S of
+/// Table 3 (FLOP's weight on the rates, here on the final state), at most 50 L-BFGS
+/// iterations.
+pub fn nmpc_settings(cost: &CostSpec<4, 1>) -> NmpcSettings<4, 1> {
+    let mut settings = NmpcSettings::new(NMPC_INTERVALS, CONTROL_PERIOD, cost);
+    settings.terminal = cost.s;
+    settings.input_lower = SVector::from([-FORCE_LIMIT]);
+    settings.input_upper = SVector::from([FORCE_LIMIT]);
+    settings.wrapped = [false, true, false, false];
+    settings
+}
+
+/// The NMPC baseline for the swing-up: single shooting over 1 s with FLOP's cost
+/// (Q, R and the eq 95 potential), measuring θ modulo a turn.
+pub fn nmpc_controller(
+    plant: CartPole,
+    cost: CostSpec<4, 1>,
+) -> Result<AngleWrapped<Nmpc<CartPole, 4, 1>>, FlopError> {
+    Nmpc::new(plant, cost, nmpc_settings(&cost)).map(AngleWrapped)
 }
 
 /// The simulation settings of the study: RK4 at 1 ms, control at 100 Hz, the force
@@ -279,7 +306,7 @@ impl Run {
     /// The actuator time constant of the run's law.
     pub fn actuator_lag(&self) -> f64 {
         match self.law {
-            Law::Flop => FLOP_LAG,
+            Law::Flop | Law::Nmpc => FLOP_LAG,
             Law::Energy => ENERGY_LAG,
         }
     }
@@ -300,6 +327,10 @@ impl Run {
                 let mut c = FlopController::new(nominal, *cost)
                     .map(AngleWrapped)
                     .map_err(at_start)?;
+                simulate_with(&truth, &mut c, self.x0, cost, &u_t, config, &extras)
+            }
+            Law::Nmpc => {
+                let mut c = nmpc_controller(nominal, *cost).map_err(at_start)?;
                 simulate_with(&truth, &mut c, self.x0, cost, &u_t, config, &extras)
             }
             Law::Energy => {

@@ -3,8 +3,9 @@
 //! that steals the CPU for a second slows every variant of the rounds it hits alike, so
 //! the ratios hold where criterion's sequential runs drift.
 //!
-//! `cargo bench -p tests --bench interleaved [-- ROUNDS] [cartpole|scalar|car …]` (default
-//! 400 rounds, every model).
+//! `cargo bench -p tests --bench interleaved [-- ROUNDS] [cartpole|scalar|car|nmpc …]`
+//! (default 400 rounds, every model; the NMPC section runs ROUNDS / 40 rounds, at least
+//! 5, of passes that take about a second each).
 
 #[path = "reference/cartpole.rs"]
 mod reference;
@@ -42,15 +43,16 @@ const STATES: usize = 1024;
 
 type Pass<'a> = Box<dyn FnMut() -> f64 + 'a>;
 
-/// Runs `rounds` rounds of every variant in turn; returns ns per state, one Vec per variant.
-fn interleave(variants: &mut [(&str, Pass)], rounds: usize) -> Vec<Vec<f64>> {
+/// Runs `rounds` rounds of every variant in turn; returns ns per state (each pass covers
+/// `per_pass` states), one Vec per variant.
+fn interleave(variants: &mut [(&str, Pass)], rounds: usize, per_pass: usize) -> Vec<Vec<f64>> {
     let mut samples = vec![Vec::with_capacity(rounds); variants.len()];
     let mut sink = 0.0;
     for _ in 0..rounds {
         for (k, (_, pass)) in variants.iter_mut().enumerate() {
             let start = Instant::now();
             sink += pass();
-            samples[k].push(start.elapsed().as_nanos() as f64 / STATES as f64);
+            samples[k].push(start.elapsed().as_nanos() as f64 / per_pass as f64);
         }
     }
     black_box(sink);
@@ -166,7 +168,7 @@ fn cartpole(rounds: usize) {
             Box::new(|| sum(&mut |x| step(&plant, Integrator::Rk4, 1e-3, x, &u, &|_| 0.0).0[1])),
         ),
     ];
-    let mut samples = interleave(&mut variants, rounds);
+    let mut samples = interleave(&mut variants, rounds, STATES);
     report(
         &format!(
             "cart-pole, eq 84 step and neighbours: {rounds} interleaved rounds × {STATES} states"
@@ -222,7 +224,7 @@ fn scalar(rounds: usize) {
             Box::new(|| sum(&mut |x| plant.fused(x).phi_jacobian[(0, 0)])),
         ),
     ];
-    let mut samples = interleave(&mut variants, rounds);
+    let mut samples = interleave(&mut variants, rounds, STATES);
     report(
         &format!("scalar plant: {rounds} interleaved rounds × {STATES} states (ratios to the generated step)"),
         &variants,
@@ -325,7 +327,7 @@ fn car(rounds: usize) {
         ),
     ];
     // Both plants in one interleaving; each reported against its own base and floor.
-    let mut samples = interleave(&mut variants, rounds);
+    let mut samples = interleave(&mut variants, rounds, STATES);
     let (bike_samples, cruise_samples) = samples.split_at_mut(4);
     report(
         &format!("bike (9 states): {rounds} interleaved rounds × {STATES} states (÷ base: the generated fused evaluation)"),
@@ -352,7 +354,7 @@ fn main() {
     // Any other word picks the models to run (`cartpole`, `scalar`, `car`); none runs all.
     let picked: Vec<String> = std::env::args()
         .skip(1)
-        .filter(|a| ["cartpole", "scalar", "car"].contains(&a.as_str()))
+        .filter(|a| ["cartpole", "scalar", "car", "nmpc"].contains(&a.as_str()))
         .collect();
     let runs = |name: &str| picked.is_empty() || picked.iter().any(|p| p == name);
     if runs("cartpole") {
@@ -364,4 +366,113 @@ fn main() {
     if runs("car") {
         car(rounds);
     }
+    if runs("nmpc") {
+        nmpc(rounds);
+    }
+}
+
+/// The cart-pole swing-up: NMPC against FLOP, over the states an NMPC closed loop
+/// visits from hanging (its first 10 s at the control instants: the swing-up, the catch
+/// and the hold), in order, so that each NMPC pass repeats the warm starts of that loop.
+fn nmpc(rounds: usize) {
+    use flop_runtime::Nmpc;
+    use models::cartpole::{nmpc_settings, wrap_angle, Case, Law, Run, CONTROL_PERIOD, STEP};
+    let run = Run::case(Law::Nmpc, Case::Hanging);
+    let (traj, _) = run.figures().expect("the NMPC swing-up runs");
+    let every = (CONTROL_PERIOD / STEP).round() as usize;
+    let xs: Vec<SVector<f64, 4>> = traj
+        .x
+        .iter()
+        .step_by(every)
+        .take(1000)
+        .map(|x| SVector::from([x[0], wrap_angle(x[1]), x[2], x[3]]))
+        .collect();
+    let (plant, cost) = (CartPole::default(), CartPole::default_cost());
+    let settings = nmpc_settings(&cost);
+    let mut rti = settings;
+    rti.max_iterations = 10;
+    let mut full = Nmpc::new(plant, cost, settings).expect("nmpc");
+    let mut short = Nmpc::new(plant, cost, rti).expect("nmpc");
+    let probe = Nmpc::new(plant, cost, settings).expect("nmpc");
+    let mut eq97 = FlopController::new(plant, cost).expect("controller");
+    let mut eq84_cost = cost;
+    eq84_cost.s = flop_runtime::SMatrix::zeros();
+    let mut eq84 = FlopController::new(plant, eq84_cost).expect("controller");
+    let plan = vec![0.1; settings.intervals];
+    let evaluations = std::cell::Cell::new((0usize, 0usize, 0u64));
+    let mut variants: Vec<(&str, Pass)> = vec![
+        (
+            "FLOP eq 97 step (the swing-up law)",
+            Box::new(|| {
+                xs.iter()
+                    .map(|x| eq97.control(black_box(x)).map_or(0.0, |u| u[0]))
+                    .sum()
+            }),
+        ),
+        (
+            "FLOP eq 84 step",
+            Box::new(|| {
+                xs.iter()
+                    .map(|x| eq84.control(black_box(x)).map_or(0.0, |u| u[0]))
+                    .sum()
+            }),
+        ),
+        (
+            "NMPC step: 1 s, ≤ 50 L-BFGS iterations",
+            Box::new(|| {
+                full.reset();
+                let mut sum = 0.0;
+                let (mut c, mut g, mut it) = (0, 0, 0);
+                for x in &xs {
+                    sum += full.control(black_box(x)).map_or(0.0, |u| u[0]);
+                    if let Some(r) = full.last_report() {
+                        (c, g, it) = (
+                            c + r.cost_evaluations,
+                            g + r.gradient_evaluations,
+                            it + r.iterations,
+                        );
+                    }
+                }
+                evaluations.set((c, g, it));
+                sum
+            }),
+        ),
+        (
+            "NMPC step: 1 s, ≤ 10 iterations",
+            Box::new(|| {
+                short.reset();
+                xs.iter()
+                    .map(|x| short.control(black_box(x)).map_or(0.0, |u| u[0]))
+                    .sum()
+            }),
+        ),
+        (
+            "NMPC floor: one J and ∂J/∂u (prediction + adjoint)",
+            Box::new(|| {
+                xs.iter()
+                    .map(|x| probe.objective(black_box(x), &plan).0)
+                    .sum()
+            }),
+        ),
+    ];
+    let rounds = (rounds / 40).max(5);
+    let mut samples = interleave(&mut variants, rounds, xs.len());
+    report(
+        &format!(
+            "cart-pole swing-up, NMPC against FLOP: {rounds} interleaved rounds × {} states of the NMPC's closed loop (÷ base: FLOP eq 97)",
+            xs.len()
+        ),
+        &variants,
+        &mut samples,
+        0,
+        4,
+    );
+    let (c, g, it) = evaluations.get();
+    let n = xs.len() as f64;
+    println!(
+        "NMPC (≤ 50 iterations) per step, mean over the loop: {:.1} iterations, {:.1} evaluations of J, {:.1} of ∂J/∂u",
+        it as f64 / n,
+        c as f64 / n,
+        g as f64 / n
+    );
 }

@@ -1,5 +1,6 @@
 //! The cart-pole swing-up study of thesis §2.8: the four cases under FLOP, FLOP against
-//! the energy method from θ0 = π and 3π/4, and the 1,000-run campaigns of both; prints
+//! the energy method from θ0 = π and 3π/4 and against NMPC from θ0 = π, and the
+//! 1,000-run campaigns of FLOP and the energy method; prints
 //! the tables of `docs/models/cartpole.md` and writes its plots and CSV files.
 //!
 //! Usage: `cartpole [--out DIR] [--runs N]` (defaults `out/cartpole`, 1000).
@@ -89,6 +90,39 @@ fn study() -> Result<(), String> {
             &[("FLOP", &tf), ("energy + LQR", &te)],
         )?;
     }
+
+    println!(
+        "\nFLOP against NMPC (1 s of {} intervals, ≤ 50 L-BFGS iterations per step), θ0 = π; both τ = 0.1 s, |u| ≤ 5 N",
+        models::cartpole::NMPC_INTERVALS
+    );
+    println!("{}", table_header());
+    let timed = |law| {
+        let start = std::time::Instant::now();
+        let out = sim(&Run::case(law, Case::Hanging));
+        (out, start.elapsed().as_secs_f64())
+    };
+    let ((tf, ff), flop_wall) = match timed(Law::Flop) {
+        (Ok(r), w) => (r, w),
+        (Err(e), _) => return Err(e),
+    };
+    let ((tn, fn_), nmpc_wall) = match timed(Law::Nmpc) {
+        (Ok(r), w) => (r, w),
+        (Err(e), _) => return Err(e),
+    };
+    println!("{}", table_row("FLOP (eq 97)", &ff, &tf));
+    println!("{}", table_row("NMPC", &fn_, &tn));
+    println!(
+        "wall clock of the 30 s runs (RK4 at 1 ms included): FLOP {:.3} s, NMPC {:.1} s (per control step {:.2} ms)",
+        flop_wall,
+        nmpc_wall,
+        1e3 * nmpc_wall / (models::cartpole::HORIZON / models::cartpole::CONTROL_PERIOD)
+    );
+    plots(
+        &a.dir,
+        "compare_nmpc_",
+        "cart-pole, θ0 = π: FLOP against NMPC",
+        &[("FLOP", &tf), ("NMPC", &tn)],
+    )?;
 
     for (law, prefix) in [(Law::Flop, "flop_"), (Law::Energy, "energy_")] {
         println!();
