@@ -465,6 +465,26 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         }
     }
 
+    /// λ of the S-weighted law's system by the plant's planned elimination when G is
+    /// a scalar shift (the pattern it was planned for) and its pivots are not small
+    /// against the terms, else by the pivoted solve, which also makes the singularity
+    /// verdict.
+    #[inline]
+    fn solve_weighted(
+        &self,
+        system: SMatrix<f64, N, N>,
+        rhs: SVector<f64, N>,
+        phi: &SMatrix<f64, N, N>,
+    ) -> Result<SVector<f64, N>, FlopError> {
+        if P::STRUCTURED_SOLVE && self.g_shift.is_some() {
+            let (lambda, pivots) = self.plant.solve_weighted_system(&system, &rhs);
+            if pivots.exceed(STRUCTURED_PIVOT_RATIO) && linalg::all_finite(&lambda) {
+                return Ok(lambda);
+            }
+        }
+        self.solve_costate(system, rhs, phi)
+    }
+
     /// The costate λ at `x`, with what the input then needs: B, and for the S-weighted
     /// law its matrices and z = d + B u_T (computed once per step, here).
     fn costate_step(&self, x: &SVector<f64, N>) -> Result<CostateStep<N, M>, FlopError> {
@@ -513,8 +533,8 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
                 };
                 let z = self.input_free_rate(x, &eval.drift) + b * self.u_target;
                 let system = phi.transpose() * terms.t + self.g;
-                let lambda =
-                    self.solve_costate(system, rhs + phi.transpose() * (terms.w * z), &phi)?;
+                let rhs = rhs + phi.transpose() * (terms.w * z);
+                let lambda = self.solve_weighted(system, rhs, &phi)?;
                 Ok(CostateStep {
                     lambda,
                     b,

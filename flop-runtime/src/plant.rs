@@ -120,6 +120,26 @@ pub trait Plant<const N: usize, const M: usize> {
             crate::linalg::solve(phi.transpose() + SMatrix::<f64, N, N>::identity() * g, *rhs);
         (lambda, Pivots { smallest, scale })
     }
+
+    /// Solves M λ = rhs for the S-weighted law's system M = Φ̃ᵀ(I − S B R₁⁻¹Bᵀ) + g I
+    /// (eq 97), assembled by the caller; returns λ and its [`Pivots`] (the size of the
+    /// terms is max |M_ij|). The default is the pivoted solve; `plant!` emits an
+    /// elimination planned for the pattern that any S and R give the plant's Φ̃ and h,
+    /// without pivoting, which callers guard as for [`Plant::solve_shifted_transpose`].
+    fn solve_weighted_system(
+        &self,
+        system: &SMatrix<f64, N, N>,
+        rhs: &SVector<f64, N>,
+    ) -> (SVector<f64, N>, Pivots) {
+        let (lambda, smallest) = crate::linalg::solve(*system, *rhs);
+        (
+            lambda,
+            Pivots {
+                smallest,
+                scale: system.amax(),
+            },
+        )
+    }
 }
 
 /// The pivots of an elimination, against the size of the matrix's terms: what a

@@ -1,6 +1,6 @@
-//! The costate solve `plant!` plans for each plant's sparsity (no pivoting) against the
-//! pivoted solve, and the controller's fallback when a pivot of the planned
-//! elimination vanishes.
+//! The costate solves `plant!` plans for each plant's sparsity (no pivoting), of eq 84
+//! and of the S-weighted eq 97, against the pivoted solve, and the controller's
+//! fallback when a pivot of the planned elimination vanishes.
 
 use flop_runtime::{linalg, plant, FlopController, Plant, SMatrix, SVector};
 use models::cartpole::CartPole;
@@ -85,6 +85,77 @@ fn the_planned_solve_matches_the_pivoted_one() {
     });
     println!("six-state chain: worst {w:e} over {n}");
     assert!(n > 1500 && w < 1e-9, "{w} over {n}");
+}
+
+/// The worst relative difference between the planned and the pivoted solve of the
+/// S-weighted law's system M = Φ̃ᵀ(I − S B R₁⁻¹Bᵀ) + g I, with random S ⪰ 0, R ≻ 0
+/// (dense: the plan must hold for any), states, inputs and Δτ, where the plan trusts
+/// itself.
+fn worst_weighted<P: Plant<N, M>, const N: usize, const M: usize>(
+    plant: &P,
+    sample: impl Fn(&mut StdRng) -> (SVector<f64, N>, SVector<f64, M>),
+) -> (f64, usize) {
+    let mut rng = StdRng::seed_from_u64(11);
+    let (mut worst, mut trusted) = (0.0f64, 0);
+    for _ in 0..2000 {
+        let (x, u) = sample(&mut rng);
+        let phi = plant.drift_jacobian(&x) + plant.input_jacobian(&x, &u);
+        let b = plant.input_matrix(&x);
+        let l = SMatrix::<f64, N, N>::from_fn(|_, _| rng.gen_range(-1.0..1.0));
+        let s = l * l.transpose();
+        let lr = SMatrix::<f64, M, M>::from_fn(|_, _| rng.gen_range(-1.0..1.0));
+        let r = lr * lr.transpose() + SMatrix::<f64, M, M>::identity();
+        let r1 = r + b.transpose() * s * b;
+        let r1_inv = r1.try_inverse().expect("R + BᵀSB ≻ 0");
+        let t = SMatrix::<f64, N, N>::identity() - s * b * r1_inv * b.transpose();
+        let g = -1.0 / rng.gen_range(0.01..2.0);
+        let system = phi.transpose() * t + SMatrix::identity() * g;
+        let rhs = SVector::<f64, N>::from_fn(|_, _| rng.gen_range(-10.0..10.0));
+        let (planned, pivots) = plant.solve_weighted_system(&system, &rhs);
+        let (pivoted, _) = linalg::solve(system, rhs);
+        if pivots.exceed(flop_runtime::controller::STRUCTURED_PIVOT_RATIO) {
+            trusted += 1;
+            worst = worst.max((planned - pivoted).amax() / pivoted.amax().max(1.0));
+        }
+    }
+    (worst, trusted)
+}
+
+#[test]
+fn the_planned_weighted_solve_matches_the_pivoted_one() {
+    let u = |r: &mut StdRng| r.gen_range(-3.0..3.0);
+    let (w, n) = worst_weighted(&CartPole::default(), |r| {
+        (SVector::from_fn(|_, _| u(r)), SVector::from([u(r)]))
+    });
+    println!("cart-pole: worst {w:e} over {n} trusted solves");
+    assert!(n > 1800 && w < 1e-10, "{w} over {n}");
+    let (w, n) = worst_weighted(&Chain6::default(), |r| {
+        (SVector::from_fn(|_, _| u(r)), SVector::from_fn(|_, _| u(r)))
+    });
+    println!("six-state chain: worst {w:e} over {n}");
+    assert!(n > 1500 && w < 1e-9, "{w} over {n}");
+}
+
+#[test]
+fn the_weighted_pattern_covers_the_s_terms() {
+    use flop_engine::solve::weighted_system_pattern;
+    // The cart-pole: the force reaches v and ω (rows 2, 3 of h), so columns 2 and 3 of
+    // M fill wherever a state enters a rate; columns 0 and 1 keep Φᵀ + g I's pattern.
+    let phi =
+        |i: usize, j: usize| matches!((i, j), (0, 2) | (1, 3) | (2, 1) | (2, 3) | (3, 1) | (3, 3));
+    let pattern: Vec<Vec<bool>> = (0..4)
+        .map(|i| (0..4).map(|j| phi(i, j)).collect())
+        .collect();
+    let m = weighted_system_pattern(&pattern, &[false, false, true, true]);
+    // Row i, column j: the diagonal, Φ_ji, or j ∈ {2, 3} for a state i that enters
+    // some rate (x enters none, so row 0 stays alone).
+    let expect = vec![
+        vec![true, false, false, false],
+        vec![false, true, true, true],
+        vec![true, false, true, true],
+        vec![false, true, true, true],
+    ];
+    assert_eq!(m, expect);
 }
 
 #[test]

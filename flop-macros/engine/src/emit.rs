@@ -442,10 +442,12 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
     let structured_solve = crate::solve::emit_solve(&phi_tilde);
 
     // Rows of h that are zero for every x: no input reaches those states directly.
-    let input_rows = derived
+    let input_rows: Vec<bool> = derived
         .h
         .iter()
-        .map(|row| row.iter().any(|&id| model.graph.as_const(id) != Some(0.0)));
+        .map(|row| row.iter().any(|&id| model.graph.as_const(id) != Some(0.0)))
+        .collect();
+    let weighted_solve = crate::solve::emit_weighted_solve(&phi_tilde, &input_rows);
     let has_gu = model.graph.as_const(model.cost.input_penalty) != Some(0.0);
     let target = model.cost.target.iter().map(|&v| render_const(v).0);
     let q = matrix_literal(&model.cost.q);
@@ -591,6 +593,14 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
             #[inline]
             fn solve_shifted_transpose(&self, phi: &::flop_runtime::SMatrix<f64, #n, #n>, g: f64, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
                 #structured_solve
+            }
+
+            /// M λ = rhs for the S-weighted law's M = Φ̃ᵀ(I − S B R₁⁻¹Bᵀ) + g I, by an
+            /// elimination planned for the pattern any S and R give this plant's Φ̃ and h;
+            /// without pivoting, returns λ, the smallest |pivot| and the size of the terms.
+            #[inline]
+            fn solve_weighted_system(&self, system: &::flop_runtime::SMatrix<f64, #n, #n>, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
+                #weighted_solve
             }
         }
     }

@@ -1,5 +1,6 @@
-//! The structure-aware costate solve: straight-line Gaussian elimination of
-//! (Φ̃ᵀ + g I) λ = r that touches only the entries that can be non-zero.
+//! The structure-aware costate solves: straight-line Gaussian elimination of
+//! (Φ̃ᵀ + g I) λ = r (eq 84) and of the S-weighted law's [Φ̃ᵀ(I − S B R₁⁻¹Bᵀ) + g I] λ = r
+//! (eq 97), touching only the entries that can be non-zero.
 //!
 //! The generator knows which entries of Φ = ∂φ/∂x and of ∂(h u)/∂x are identically zero,
 //! hence the sparsity of Φ̃ᵀ + g I (Φ̃ = Φ + ∂(h u)/∂x, any linearisation point). The
@@ -22,6 +23,23 @@ pub fn system_pattern(phi_tilde: &[Vec<bool>]) -> Vec<Vec<bool>> {
     let n = phi_tilde.len();
     (0..n)
         .map(|i| (0..n).map(|j| i == j || phi_tilde[j][i]).collect())
+        .collect()
+}
+
+/// The sparsity of the S-weighted law's system M = Φ̃ᵀ T + g I, T = I − S B R₁⁻¹ Bᵀ
+/// (eq 97), for any S and R (run-time values) and a B whose rows outside `input_rows`
+/// are zero: T_kj can be non-zero iff k = j or row j of B can be, so M_ij can be
+/// non-zero iff i = j, Φ̃_ji can be, or row j of B can be and state i enters some rate
+/// (a column i of Φ̃ that is not all zero).
+pub fn weighted_system_pattern(phi_tilde: &[Vec<bool>], input_rows: &[bool]) -> Vec<Vec<bool>> {
+    let n = phi_tilde.len();
+    let enters = |i: usize| (0..n).any(|k| phi_tilde[k][i]);
+    (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| i == j || phi_tilde[j][i] || (input_rows[j] && enters(i)))
+                .collect()
+        })
         .collect()
 }
 
@@ -74,10 +92,8 @@ fn a(i: usize, j: usize) -> Ident {
 /// max(|g|, max |Φ̃_ij|).
 pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
     let pattern = system_pattern(phi_tilde);
-    let n = pattern.len();
-    let mut p = pattern.clone();
-    let mut code = Vec::new();
-    for (i, row) in p.iter().enumerate() {
+    let mut loads = Vec::new();
+    for (i, row) in pattern.iter().enumerate() {
         for (j, &nonzero) in row.iter().enumerate() {
             if !nonzero {
                 continue;
@@ -85,7 +101,7 @@ pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
             let name = a(i, j);
             let (li, lj) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
             // M_ij = Φ̃_ji (+ g on the diagonal); a diagonal with Φ̃_ii ≡ 0 is g alone.
-            code.push(match (i == j, phi_tilde[i][i]) {
+            loads.push(match (i == j, phi_tilde[i][i]) {
                 (true, true) => quote!(let #name = phi[(#lj, #li)] + g;),
                 (true, false) => quote!(let #name = g;),
                 (false, _) => quote!(let #name = phi[(#lj, #li)];),
@@ -95,18 +111,49 @@ pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
     // The size of the terms: |g| and the entries of Φ̃ that can be non-zero. A pivot
     // is judged against them, so that a sum that cancelled (Φ̃_ii + g ≈ 0) counts as
     // small even when it is the only entry of its row.
-    {
-        let mut max = quote!(g.abs());
-        for (i, row) in phi_tilde.iter().enumerate() {
-            for (j, &nonzero) in row.iter().enumerate() {
-                if nonzero {
-                    let (li, lj) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                    max = quote!(#max.max(phi[(#li, #lj)].abs()));
-                }
+    let mut max = quote!(g.abs());
+    for (i, row) in phi_tilde.iter().enumerate() {
+        for (j, &nonzero) in row.iter().enumerate() {
+            if nonzero {
+                let (li, lj) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+                max = quote!(#max.max(phi[(#li, #lj)].abs()));
             }
         }
-        code.push(quote!(let scale = #max;));
     }
+    eliminate(&pattern, loads, max)
+}
+
+/// The body of `solve_weighted_system(&self, system, rhs) -> (SVector, Pivots)`: M λ =
+/// rhs for an assembled M with the pattern of [`weighted_system_pattern`]; the size of
+/// the terms is max |M_ij| over that pattern.
+pub fn emit_weighted_solve(phi_tilde: &[Vec<bool>], input_rows: &[bool]) -> TokenStream {
+    let pattern = weighted_system_pattern(phi_tilde, input_rows);
+    let mut loads = Vec::new();
+    let mut max: Option<TokenStream> = None;
+    for (i, row) in pattern.iter().enumerate() {
+        for (j, &nonzero) in row.iter().enumerate() {
+            if nonzero {
+                let name = a(i, j);
+                let (li, lj) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+                loads.push(quote!(let #name = system[(#li, #lj)];));
+                max = Some(match max {
+                    None => quote!(#name.abs()),
+                    Some(m) => quote!(#m.max(#name.abs())),
+                });
+            }
+        }
+    }
+    eliminate(&pattern, loads, max.unwrap_or_else(|| quote!(0.0)))
+}
+
+/// The elimination of M λ = rhs for M's `pattern`: `loads` bind each entry that can be
+/// non-zero to `a_i_j`, `scale` is the size of the terms. Natural pivot order, fill
+/// tracked, one `let` per surviving update; returns λ and its `Pivots`.
+fn eliminate(pattern: &[Vec<bool>], loads: Vec<TokenStream>, scale: TokenStream) -> TokenStream {
+    let n = pattern.len();
+    let mut p = pattern.to_vec();
+    let mut code = loads;
+    code.push(quote!(let scale = #scale;));
     let b = |i: usize| format_ident!("b_{}", i);
     let inv = |k: usize| format_ident!("inv_{}", k);
     for i in 0..n {
