@@ -1,0 +1,100 @@
+//! The plants the size and compile-cost benches measure: the models', the 13-state rigid
+//! body of `tests/tests/rigid_body.rs`, and a synthetic family of growing chains.
+
+use proc_macro2::TokenStream;
+
+/// One plant to measure. (`codegen.rs` reads the label and tokens only.)
+#[allow(dead_code)]
+pub struct Source {
+    /// Its label in the tables.
+    pub label: String,
+    /// The body of its `plant!` invocation.
+    pub tokens: TokenStream,
+    /// Its type's name.
+    pub type_name: String,
+    /// States.
+    pub n: usize,
+    /// Inputs.
+    pub m: usize,
+}
+
+/// The `plant!` invocations of a models source file.
+fn invocations(source: &str) -> Vec<TokenStream> {
+    let file = syn::parse_file(source).expect("models source parses");
+    file.items
+        .into_iter()
+        .filter_map(|item| match item {
+            syn::Item::Macro(m) if m.mac.path.is_ident("plant") => Some(m.mac.tokens),
+            _ => None,
+        })
+        .collect()
+}
+
+/// A synthetic plant of `n` states and 2 inputs: each state driven by its neighbours
+/// through sin, cos, tanh and products, a penalty of n Gaussians. Its structure grows
+/// like a mechanical chain's (the MRI robot of the thesis has 13 states).
+fn chain(n: usize) -> TokenStream {
+    let states: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
+    let mut eqs = Vec::new();
+    for i in 0..n {
+        let prev = &states[(i + n - 1) % n];
+        let next = &states[(i + 1) % n];
+        let me = &states[i];
+        let input = if i == n - 1 {
+            " + u0"
+        } else if i == n / 2 {
+            " + u1 * (1.0 + 0.1 * x0.cos())"
+        } else {
+            ""
+        };
+        eqs.push(format!(
+            "der({me}) = k * {next}.sin() * {prev} - c * {me}.tanh() + {prev}.cos() * {next}{input};"
+        ));
+    }
+    let penalty: Vec<String> = states
+        .iter()
+        .map(|s| format!("(-(({s} - 0.5).powi(2))).exp()"))
+        .collect();
+    let ones = vec!["1.0"; n].join(", ");
+    let src = format!(
+        "Chain{n} {{ params {{ k: 0.5, c: 0.2 }} state {{ {} }} input {{ u0, u1 }} dynamics {{ {} }} \
+         cost {{ Q = diag({ones}); R = diag(1.0, 1.0); penalty = {}; dtau = 0.1; }} }}",
+        states.join(", "),
+        eqs.join(" "),
+        penalty.join(" + ")
+    );
+    src.parse().expect("synthetic plant tokenises")
+}
+
+/// Every plant, in the order of the tables.
+pub fn plants() -> Vec<Source> {
+    let mut out = Vec::new();
+    let mut push = |label: String, tokens: TokenStream| {
+        let analysis = match flop_engine::analyse(tokens.clone()) {
+            Ok(a) => a,
+            Err((errors, _)) => panic!("{label}: {}", errors[0]),
+        };
+        out.push(Source {
+            label,
+            tokens,
+            type_name: analysis.model.name.to_string(),
+            n: analysis.model.states.len(),
+            m: analysis.model.inputs.len(),
+        });
+    };
+    for (file, source) in [
+        ("scalar", include_str!("../../models/src/scalar.rs")),
+        ("cartpole", include_str!("../../models/src/cartpole.rs")),
+        ("cruise", include_str!("../../models/src/car/cruise.rs")),
+        ("bike", include_str!("../../models/src/car/bike.rs")),
+        ("rigid13", include_str!("../tests/rigid_body.rs")),
+    ] {
+        for tokens in invocations(source) {
+            push(file.to_string(), tokens);
+        }
+    }
+    for n in [2, 4, 8, 13, 16, 24] {
+        push(format!("chain{n}"), chain(n));
+    }
+    out
+}
