@@ -18,8 +18,8 @@ use crate::math::Real as _;
 use nalgebra::{SMatrix, SVector};
 
 /// Whether every entry of `m` for which `counts(index)` holds is finite, without a
-/// branch per entry: v·0 is ±0 for a finite v and NaN for ±inf or NaN, so the sum of
-/// those products is 0 exactly when every counted entry is finite. The control step's
+/// branch per entry: the entries' tests are and-ed with `&`, not `&&`, so there is no
+/// early exit, and the compiler is free to test them side by side. The control step's
 /// checks use it in place of `iter().all(is_finite)`, whose early exits cost a compare
 /// and a branch per entry.
 #[inline]
@@ -27,10 +27,9 @@ pub fn all_finite_where<const R: usize, const C: usize>(
     m: &SMatrix<f64, R, C>,
     counts: impl Fn(usize) -> bool,
 ) -> bool {
-    m.iter().enumerate().fold(
-        0.0,
-        |acc, (k, &v)| if counts(k) { acc + v * 0.0 } else { acc },
-    ) == 0.0
+    m.iter()
+        .enumerate()
+        .fold(true, |ok, (k, v)| ok & (!counts(k) | v.is_finite()))
 }
 
 /// Whether every entry of `m` is finite: [`all_finite_where`] over all of them.
