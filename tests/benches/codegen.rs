@@ -1,5 +1,5 @@
 //! The generated code's size and the macro's cost, per model (`rigid13` is the 13-state
-//! rigid body of `tests/tests/rigid_body.rs`, the MRI robot's structure) and for a
+//! rigid body of `tests/tests/common/rigid_body.rs`, the MRI robot's structure) and for a
 //! synthetic family of growing plants: lines of formatted code, arithmetic operations of φ alone
 //! and of the fused evaluation (φ, Φ, h, γ) with the engine's sharing and as trees with
 //! none, and the median time of one expansion.

@@ -1,5 +1,5 @@
 //! The plants the size and compile-cost benches measure: the models', the 13-state rigid
-//! body of `tests/tests/rigid_body.rs`, and a synthetic family of growing chains.
+//! body of `tests/tests/common/rigid_body.rs`, and a synthetic family of growing chains.
 
 use proc_macro2::TokenStream;
 
@@ -87,7 +87,7 @@ pub fn plants() -> Vec<Source> {
         ("cartpole", include_str!("../../models/src/cartpole.rs")),
         ("cruise", include_str!("../../models/src/car/cruise.rs")),
         ("bike", include_str!("../../models/src/car/bike.rs")),
-        ("rigid13", include_str!("../tests/rigid_body.rs")),
+        ("rigid13", include_str!("../tests/common/rigid_body.rs")),
     ] {
         for tokens in invocations(source) {
             push(file.to_string(), tokens);

@@ -1,6 +1,6 @@
 //! What a plant costs to compile, in a crate that holds it and nothing else.
 //!
-//! For each plant (the models', the 13-state rigid body of `tests/tests/rigid_body.rs`
+//! For each plant (the models', the 13-state rigid body of `tests/tests/common/rigid_body.rs`
 //! and the synthetic chains of `codegen.rs`) this writes a probe crate under
 //! `target/compile-probe/`: the plant, and a `main` that runs its controller and one
 //! simulation, so that the generated code is monomorphised into the controller and the

@@ -3,7 +3,7 @@
 //! that steals the CPU for a second slows every variant of the rounds it hits alike, so
 //! the ratios hold where criterion's sequential runs drift.
 //!
-//! `cargo bench -p tests --bench interleaved [-- ROUNDS] [cartpole|scalar|car|nmpc …]`
+//! `cargo bench -p tests --bench interleaved [-- ROUNDS] [cartpole|scalar|car|rigid13|nmpc …]`
 //! (default 400 rounds, every model; the NMPC section runs ROUNDS / 40 rounds, at least
 //! 5, of passes that take about a second each).
 
@@ -21,6 +21,10 @@ mod car_transcribed;
 #[allow(dead_code)]
 #[path = "../tests/common/oracle.rs"]
 mod oracle;
+/// The 13-state rigid body and its num-dual transcription, from the test suite.
+#[allow(dead_code)]
+#[path = "../tests/common/rigid_body.rs"]
+mod rigid_body;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -293,7 +297,10 @@ fn car(rounds: usize) {
         ),
         (
             "bike: floor, f(x, 0) and g(x) alone",
-            Box::new(|| over_bike(&mut |x| bike.drift(x)[5] + bike.penalty(x))),
+            // black_box: every component counts, none may be optimised away.
+            Box::new(|| {
+                over_bike(&mut |x| black_box(bike.drift(x))[5] + black_box(bike.penalty(x)))
+            }),
         ),
         (
             "bike: eq 84 step, re-linearised (cornering)",
@@ -309,7 +316,7 @@ fn car(rounds: usize) {
         ),
         (
             "cruise: floor, f(x, 0) alone",
-            Box::new(|| over_cruise(&mut |x| cruiser.drift(x)[0])),
+            Box::new(|| over_cruise(&mut |x| black_box(cruiser.drift(x))[0])),
         ),
         (
             "cruise: eq 110 step (Newton on g(u))",
@@ -354,7 +361,7 @@ fn main() {
     // Any other word picks the models to run (`cartpole`, `scalar`, `car`); none runs all.
     let picked: Vec<String> = std::env::args()
         .skip(1)
-        .filter(|a| ["cartpole", "scalar", "car", "nmpc"].contains(&a.as_str()))
+        .filter(|a| ["cartpole", "scalar", "car", "rigid13", "nmpc"].contains(&a.as_str()))
         .collect();
     let runs = |name: &str| picked.is_empty() || picked.iter().any(|p| p == name);
     if runs("cartpole") {
@@ -366,9 +373,60 @@ fn main() {
     if runs("car") {
         car(rounds);
     }
+    if runs("rigid13") {
+        rigid13(rounds);
+    }
     if runs("nmpc") {
         nmpc(rounds);
     }
+}
+
+/// The 13-state rigid body (the MRI robot's structure): the generated fused evaluation
+/// against num-dual on the same equations, the floor, and the step re-linearised every
+/// step (h(x) is the quaternion's rotation), over states drawn as the derivative tests
+/// draw them.
+fn rigid13(rounds: usize) {
+    use flop_runtime::InputLinearisation;
+    use oracle::Transcribed as _;
+    use rand::SeedableRng;
+    let body = rigid_body::RigidBody13::default();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(13);
+    let xs: Vec<SVector<f64, 13>> = (0..STATES).map(|_| body.sample(&mut rng).0).collect();
+    let mut flop = FlopController::with_linearisation(
+        body,
+        rigid_body::RigidBody13::default_cost(),
+        InputLinearisation::EveryStep,
+    )
+    .expect("controller");
+    let over = |f: &mut dyn FnMut(&SVector<f64, 13>) -> f64| {
+        xs.iter().map(|x| f(black_box(x))).sum::<f64>()
+    };
+    let mut variants: Vec<(&str, Pass)> = vec![
+        (
+            "rigid13: generated fused evaluation",
+            Box::new(|| over(&mut |x| black_box(body.fused(x)).phi_jacobian[(8, 4)])),
+        ),
+        (
+            "rigid13: num-dual φ, Φ, h, γ at run time",
+            Box::new(|| over(&mut |x| fused_by_num_dual(&body, x))),
+        ),
+        (
+            "rigid13: floor, f(x, 0) and g(x) alone",
+            Box::new(|| over(&mut |x| black_box(body.drift(x))[8] + black_box(body.penalty(x)))),
+        ),
+        (
+            "rigid13: eq 84 step, re-linearised",
+            Box::new(|| over(&mut |x| flop.control(x).map_or(0.0, |u| u[0]))),
+        ),
+    ];
+    let mut samples = interleave(&mut variants, rounds, STATES);
+    report(
+        &format!("rigid13 (13 states): {rounds} interleaved rounds × {STATES} states (÷ base: the generated fused evaluation)"),
+        &variants,
+        &mut samples,
+        0,
+        2,
+    );
 }
 
 /// The cart-pole swing-up: NMPC against FLOP, over the states an NMPC closed loop

@@ -5,6 +5,7 @@
 pub mod car;
 pub mod linear;
 pub mod oracle;
+pub mod rigid_body;
 
 use std::path::PathBuf;
 
