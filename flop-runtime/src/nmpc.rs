@@ -7,13 +7,14 @@
 //! - the inputs are the only unknowns; each interval integrates the plant with
 //!   `substeps` explicit Euler steps, the input held;
 //! - the objective is FLOP's own cost integrated along that prediction,
-//!   J = Σ h [½ eᵀQe + g(x) + ½ (u − u_T)ᵀR(u − u_T) + g(u)] + ½ e_Tᵀ P e_T with
-//!   e = x − x_T, h the Euler step and P the terminal weight, so that the two methods
+//!   J = Σ δ [½ eᵀQe + g(x) + ½ (u − u_T)ᵀR(u − u_T) + g(u)] + ½ e_Tᵀ P e_T with
+//!   e = x − x_T, δ the Euler step and P the terminal weight, so that the two methods
 //!   are asked the same question;
 //! - its gradient is exact, by the adjoint (backward) recursion of the discretised
 //!   dynamics, from the generated Jacobians ([`Plant::fused_relinearised`]):
-//!   λ_T = P e_T, λ_j = h (Q e_j + γ(x_j)) + (I + h Φ̃_j)ᵀ λ_{j+1}, and
-//!   ∂J/∂u_k = Σ_j∈k h [R (u_k − u_T) + ∇g(u_k) + h(x_j)ᵀ λ_{j+1}];
+//!   λ_T = P e_T, λ_j = δ (Q e_j + γ(x_j)) + (I + δ Φ̃_j)ᵀ λ_{j+1}, and
+//!   ∂J/∂u_k = Σ_j∈k δ [R (u_k − u_T) + ∇g(u_k) + h(x_j)ᵀ λ_{j+1}], h(x) the input
+//!   matrix;
 //! - input bounds are kept by a change of variables, u = c + r tanh(v), with c the
 //!   middle of the bounds and r their half-width, so the minimisation is unconstrained;
 //! - the minimiser is argmin's L-BFGS with the Moré-Thuente line search, warm-started
@@ -26,7 +27,7 @@
 //! model and its derivatives alone, the part no implementation avoids, can be told from
 //! the optimiser's own overhead (`docs/performance.md`).
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::f64::consts::PI;
 
 use argmin::core::{
@@ -106,6 +107,14 @@ impl<const N: usize, const M: usize> NmpcSettings<N, M> {
         if !self.terminal.iter().all(|v| v.is_finite()) {
             return bad("the NMPC's terminal weight");
         }
+        // λ_T = P e_T is the gradient of ½ eᵀPe only for a symmetric P.
+        let asymmetry = (self.terminal - self.terminal.transpose()).amax();
+        if asymmetry > 1e-12 * self.terminal.amax() {
+            return Err(FlopError::NotSymmetric {
+                matrix: "the NMPC's terminal weight P",
+                asymmetry,
+            });
+        }
         for i in 0..M {
             let (lo, hi) = (self.input_lower[i], self.input_upper[i]);
             let unbounded = lo == f64::NEG_INFINITY && hi == f64::INFINITY;
@@ -129,13 +138,15 @@ pub struct NmpcReport {
     pub iterations: u64,
     /// Evaluations of the objective alone (one prediction each).
     pub cost_evaluations: usize,
-    /// Evaluations of the objective's gradient (one prediction and one adjoint sweep each).
+    /// Evaluations of the objective's gradient (one prediction and one adjoint sweep
+    /// each; a gradient asked for twice at one point is computed once).
     pub gradient_evaluations: usize,
     /// Whether ‖∇J‖ reached the tolerance (else the iteration budget ran out, or the
     /// minimiser stopped).
     pub converged: bool,
-    /// Whether the minimiser failed (a line search that found no decrease, a
-    /// prediction that overflowed); the previous plan, shifted, is then applied.
+    /// Whether the minimiser stopped on an error: a line search that found no
+    /// decrease, or a trial prediction that overflowed. The best plan it had found is
+    /// then applied, or the previous plan, shifted, if it had found none.
     pub failed: bool,
     /// J of the plan applied.
     pub cost: f64,
@@ -198,10 +209,15 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Nmpc<P, N, M> {
         self.plan = (0..self.settings.intervals)
             .flat_map(|_| v.iter().copied())
             .collect();
+        // A u_T on a bound maps to |v| ≈ 10, where the gradient vanishes.
+        self.unsaturate_plan();
         self.report = None;
     }
 
-    /// The inputs of the current plan, one per interval.
+    /// The inputs of the current plan, one per interval: after a call, the plan that
+    /// call found, with its bounded variables pulled back to |v| ≤ [`FREE_LIMIT`] (so
+    /// that its first input may differ from the one returned by up to 0.5 % of the
+    /// bounds' half-width).
     pub fn planned_inputs(&self) -> Vec<SVector<f64, M>> {
         self.plan
             .chunks(M)
@@ -226,6 +242,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Nmpc<P, N, M> {
             x0: *x0,
             cost_evaluations: Cell::new(0),
             gradient_evaluations: Cell::new(0),
+            last_gradient: RefCell::new(None),
         }
     }
 
@@ -289,9 +306,15 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Nmpc<P, N, M> {
                     state.termination_status,
                     TerminationStatus::Terminated(TerminationReason::SolverConverged)
                 );
+                // argmin ends a run whose line search failed with `SolverExit`, keeping
+                // the best point so far.
+                let stopped = matches!(
+                    state.termination_status,
+                    TerminationStatus::Terminated(TerminationReason::SolverExit(_))
+                );
                 match state.best_param.clone() {
                     Some(best) if best.iter().all(|v| v.is_finite()) => {
-                        (best, state.iter, converged, false)
+                        (best, state.iter, converged, stopped)
                     }
                     _ => (start, state.iter, false, true),
                 }
@@ -333,6 +356,10 @@ struct Shooting<'a, P, const N: usize, const M: usize> {
     x0: SVector<f64, N>,
     cost_evaluations: Cell<usize>,
     gradient_evaluations: Cell<usize>,
+    /// The last gradient computed, and where. L-BFGS asks for the gradient at the
+    /// point its line search accepted, which the line search has just evaluated there:
+    /// without this, about 40 % of the gradients of a step were computed twice.
+    last_gradient: RefCell<Option<(Vec<f64>, Vec<f64>)>>,
 }
 
 impl<P: Plant<N, M>, const N: usize, const M: usize> Shooting<'_, P, N, M> {
@@ -471,6 +498,13 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Gradient for &Shooting<'_, 
     type Gradient = Vec<f64>;
 
     fn gradient(&self, v: &Self::Param) -> Result<Vec<f64>, ArgminError> {
-        Ok(self.gradient_of(v))
+        if let Some((at, gradient)) = &*self.last_gradient.borrow() {
+            if at == v {
+                return Ok(gradient.clone());
+            }
+        }
+        let gradient = self.gradient_of(v);
+        *self.last_gradient.borrow_mut() = Some((v.clone(), gradient.clone()));
+        Ok(gradient)
     }
 }

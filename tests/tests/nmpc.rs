@@ -112,6 +112,12 @@ fn bad_settings_and_states_are_typed_errors() {
         Nmpc::new(plant, cost, s),
         Err(FlopError::InvalidInputLimits { index: 0, .. })
     ));
+    let mut s = nmpc_settings(&cost);
+    s.terminal[(0, 1)] = 1.0; // P must be symmetric: λ_T = P e_T assumes it
+    assert!(matches!(
+        Nmpc::new(plant, cost, s),
+        Err(FlopError::NotSymmetric { .. })
+    ));
     let mut nmpc = Nmpc::new(plant, cost, nmpc_settings(&cost)).expect("nmpc");
     assert!(matches!(
         nmpc.control(&SVector::from([0.0, f64::NAN, 0.0, 0.0])),
@@ -120,7 +126,27 @@ fn bad_settings_and_states_are_typed_errors() {
 }
 
 #[test]
-fn nmpc_swings_the_cart_pole_up_faster_than_flop() {
+fn a_target_input_on_a_bound_does_not_start_the_plan_saturated() {
+    // Bounds [0, 5] N put u_T = 0 on the lower bound. Mapped to v unguarded, that is
+    // |v| ≈ 10, where du/dv ≈ 1e-9 and the first minimisation would stop at once with
+    // a vanishing gradient; the plan starts at |v| ≤ 3 instead.
+    let cost = CartPole::default_cost();
+    let mut s = nmpc_settings(&cost);
+    s.input_lower = SVector::from([0.0]);
+    let mut nmpc = Nmpc::new(CartPole::default(), cost, s).expect("nmpc");
+    let first = nmpc.planned_inputs()[0][0];
+    assert!(
+        first > 0.01 && first < 0.02,
+        "2.5 N (1 − tanh 3) = 0.0124 N: {first}"
+    );
+    nmpc.control(&SVector::from([0.2, 0.3, 0.0, 0.0]))
+        .expect("input");
+    let report = nmpc.last_report().expect("a report");
+    assert!(report.iterations >= 1, "{report:?}");
+}
+
+#[test]
+fn nmpc_swings_the_cart_pole_up_within_5_s() {
     // Case 1, cut to 10 s: the NMPC (1 s prediction, 50 L-BFGS iterations per step)
     // with FLOP's cost and FLOP's unmodelled 0.1 s actuator lag. Measured: upright
     // from 4.47 s; FLOP needs 9.36 s (docs/models/cartpole.md).

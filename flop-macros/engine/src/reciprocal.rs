@@ -11,7 +11,9 @@
 //! reciprocal.
 //!
 //! The cost is one more rounding: a·(1/d) is within 2 ulp of a/d instead of 0.5 ulp,
-//! far below the 1e-13 to which the derivatives are checked against num-dual.
+//! far below the 1e-13 to which the derivatives are checked against num-dual; and for
+//! |d| below about 5.6e-309, where 1/d overflows, a·(1/d) is infinite where a/d may
+//! be finite (a state that makes a plant's denominator subnormal is broken anyway).
 //! Constant divisors are left alone (the constant folding already handles 1/c where
 //! both sides are constant, and a division by a literal is the user's spelling).
 
