@@ -481,36 +481,35 @@ impl Graph {
                 }
                 continue;
             }
-            let m = |c: Id| memo[&c];
             let new = match node {
-                Node::Const(_) => id,
                 Node::Var(v) => replace(v).unwrap_or(id),
-                Node::Unary(op, a) => {
-                    let a = m(a);
-                    self.unary(op, a)
-                }
-                Node::Binary(op, a, b) => {
-                    let (a, b) = (m(a), m(b));
-                    self.build_binary(op, a, b)
-                }
-                Node::Powi(a, n) => {
-                    let a = m(a);
-                    self.powi(a, n)
-                }
-                Node::Select {
-                    cmp,
-                    lhs,
-                    rhs,
-                    then,
-                    otherwise,
-                } => {
-                    let (l, r, t, o) = (m(lhs), m(rhs), m(then), m(otherwise));
-                    self.select(cmp, l, r, t, o)
-                }
+                _ => self.rebuild(id, |c| memo[&c]),
             };
             memo.insert(id, new);
         }
         memo[&root]
+    }
+
+    /// Node `id` again with each child `c` replaced by `image(c)`, through the
+    /// simplifying constructors; `id` itself when no child changes (and for leaves).
+    pub fn rebuild(&mut self, id: Id, image: impl Fn(Id) -> Id) -> Id {
+        let node = self.node(id);
+        if node.children().iter().all(|&c| image(c) == c) {
+            return id;
+        }
+        match node {
+            Node::Const(_) | Node::Var(_) => id,
+            Node::Unary(op, a) => self.unary(op, image(a)),
+            Node::Binary(op, a, b) => self.build_binary(op, image(a), image(b)),
+            Node::Powi(a, n) => self.powi(image(a), n),
+            Node::Select {
+                cmp,
+                lhs,
+                rhs,
+                then,
+                otherwise,
+            } => self.select(cmp, image(lhs), image(rhs), image(then), image(otherwise)),
+        }
     }
 
     /// `op(a, b)` through the operator's own simplifying constructor.

@@ -45,32 +45,18 @@ pub fn share_reciprocals(model: &mut Model, roots: &[Id]) -> Vec<Id> {
     // image is known when its parent is rebuilt.
     let mut image: HashMap<Id, Id> = HashMap::with_capacity(cone.len());
     for &id in &cone {
-        let node = model.graph.node(id);
-        let m = |c: Id| image[&c];
-        let graph = &mut model.graph;
-        let new = match node {
+        let new = match model.graph.node(id) {
             Node::Binary(Binary::Div, a, d) if divisions.get(&d).is_some_and(|&n| n >= 2) => {
-                let reciprocal = graph.div(one, m(d));
+                let reciprocal = model.graph.div(one, image[&d]);
                 if let Some(name) = divisor_name(model, d) {
                     model
                         .hints
                         .entry(reciprocal)
                         .or_insert(format!("inv_{name}"));
                 }
-                model.graph.mul(m(a), reciprocal)
+                model.graph.mul(image[&a], reciprocal)
             }
-            _ if node.children().iter().all(|&c| image[&c] == c) => id,
-            Node::Const(_) | Node::Var(_) => id,
-            Node::Unary(op, a) => graph.unary(op, m(a)),
-            Node::Binary(op, a, b) => graph.build_binary(op, m(a), m(b)),
-            Node::Powi(a, n) => graph.powi(m(a), n),
-            Node::Select {
-                cmp,
-                lhs,
-                rhs,
-                then,
-                otherwise,
-            } => graph.select(cmp, m(lhs), m(rhs), m(then), m(otherwise)),
+            _ => model.graph.rebuild(id, |c| image[&c]),
         };
         if new != id {
             if let Some(hint) = model.hints.get(&id).cloned() {
