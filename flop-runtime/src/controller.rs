@@ -16,7 +16,7 @@ use crate::input_solve::{minimise_input, NewtonSettings, SolveReport};
 use crate::linalg;
 #[allow(unused_imports)]
 use crate::math::Real as _;
-use crate::plant::{CostSpec, FusedEval, Plant};
+use crate::plant::{CostSpec, FusedEval, Pivots, Plant};
 use crate::validate::check_cost;
 
 /// A feedback controller: the simulator's view of FLOP, LQR and the others.
@@ -425,14 +425,40 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         x: &SVector<f64, N>,
         eval: &FusedEval<N, M>,
     ) -> Result<SVector<f64, N>, FlopError> {
-        let rhs = self.rhs(x, eval);
         match self.g_shift {
-            Some(g) if P::STRUCTURED_SOLVE => self.solve_structured(&eval.phi_jacobian, g, rhs),
-            _ => self.solve_costate(
-                eval.phi_jacobian.transpose() + self.g,
-                rhs,
-                &eval.phi_jacobian,
-            ),
+            Some(g) if P::STRUCTURED_SOLVE => {
+                self.solve_structured(&eval.phi_jacobian, g, self.rhs(x, eval))
+            }
+            _ => self.pivoted_costate(x, eval),
+        }
+    }
+
+    /// λ of eq 84 with B fixed, by the pivoted solve.
+    fn pivoted_costate(
+        &self,
+        x: &SVector<f64, N>,
+        eval: &FusedEval<N, M>,
+    ) -> Result<SVector<f64, N>, FlopError> {
+        let phi = &eval.phi_jacobian;
+        self.solve_costate(phi.transpose() + self.g, self.rhs(x, eval), phi)
+    }
+
+    /// `planned`, the result of one of the plant's planned eliminations, when its
+    /// pivots are not small against the terms and its λ is finite; else the pivoted
+    /// solve of `system()`, which also makes the singularity verdict.
+    #[inline]
+    fn trust_or_pivot(
+        &self,
+        planned: (SVector<f64, N>, Pivots),
+        system: impl FnOnce() -> SMatrix<f64, N, N>,
+        rhs: SVector<f64, N>,
+        phi: &SMatrix<f64, N, N>,
+    ) -> Result<SVector<f64, N>, FlopError> {
+        let (lambda, pivots) = planned;
+        if trusted(&pivots, &lambda, |_| true) {
+            Ok(lambda)
+        } else {
+            self.solve_costate(system(), rhs, phi)
         }
     }
 
@@ -457,12 +483,8 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         g: f64,
         rhs: SVector<f64, N>,
     ) -> Result<SVector<f64, N>, FlopError> {
-        let (lambda, pivots) = self.plant.solve_shifted_transpose(phi, g, &rhs);
-        if pivots.exceed(STRUCTURED_PIVOT_RATIO) && linalg::all_finite(&lambda) {
-            Ok(lambda)
-        } else {
-            self.solve_costate(phi.transpose() + self.g, rhs, phi)
-        }
+        let planned = self.plant.solve_shifted_transpose(phi, g, &rhs);
+        self.trust_or_pivot(planned, || phi.transpose() + self.g, rhs, phi)
     }
 
     /// λ of the S-weighted law's system by the plant's planned elimination when G is
@@ -477,12 +499,11 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         phi: &SMatrix<f64, N, N>,
     ) -> Result<SVector<f64, N>, FlopError> {
         if P::STRUCTURED_SOLVE && self.g_shift.is_some() {
-            let (lambda, pivots) = self.plant.solve_weighted_system(&system, &rhs);
-            if pivots.exceed(STRUCTURED_PIVOT_RATIO) && linalg::all_finite(&lambda) {
-                return Ok(lambda);
-            }
+            let planned = self.plant.solve_weighted_system(&system, &rhs);
+            self.trust_or_pivot(planned, || system, rhs, phi)
+        } else {
+            self.solve_costate(system, rhs, phi)
         }
-        self.solve_costate(system, rhs, phi)
     }
 
     /// The costate λ at `x`, with what the input then needs: B, and for the S-weighted
@@ -578,8 +599,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
                         .solve_shifted_transpose(&eval.phi_jacobian, g, &rhs);
                 // Only the entries that reach u need to be finite; the others are
                 // dead code once the input is formed from the reaching ones alone.
-                let reaching_finite = linalg::all_finite_where(&lambda, |i| P::INPUT_ROWS[i]);
-                if pivots.exceed(STRUCTURED_PIVOT_RATIO) && reaching_finite {
+                if trusted(&pivots, &lambda, |i| P::INPUT_ROWS[i]) {
                     lambda
                 } else {
                     self.pivoted_fixed_b_costate(x)?
@@ -609,13 +629,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// elimination was refused), which spared that path its spills to the stack.
     #[inline(never)]
     fn pivoted_fixed_b_costate(&self, x: &SVector<f64, N>) -> Result<SVector<f64, N>, FlopError> {
-        let eval = self.plant.fused(x);
-        let rhs = self.rhs(x, &eval);
-        self.solve_costate(
-            eval.phi_jacobian.transpose() + self.g,
-            rhs,
-            &eval.phi_jacobian,
-        )
+        self.pivoted_costate(x, &self.plant.fused(x))
     }
 
     /// Every other law and linearisation.
@@ -708,6 +722,18 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for FlopCo
     fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
         FlopController::control(self, x)
     }
+}
+
+/// Whether a planned elimination's result can be used: its pivots are not small
+/// against the terms ([`STRUCTURED_PIVOT_RATIO`]) and the entries of λ that `counts`
+/// are finite.
+#[inline]
+fn trusted<const N: usize>(
+    pivots: &Pivots,
+    lambda: &SVector<f64, N>,
+    counts: impl Fn(usize) -> bool,
+) -> bool {
+    pivots.exceed(STRUCTURED_PIVOT_RATIO) && linalg::all_finite_where(lambda, counts)
 }
 
 /// The error for a state with a non-finite entry: the first such entry. Out of line

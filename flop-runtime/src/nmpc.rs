@@ -92,6 +92,13 @@ impl<const N: usize, const M: usize> NmpcSettings<N, M> {
         }
     }
 
+    /// The middle c and half-width r of input `i`'s bounds, `None` when it is unbounded
+    /// (u = c + r tanh v, or u = v).
+    fn bounds(&self, i: usize) -> Option<(f64, f64)> {
+        let (lo, hi) = (self.input_lower[i], self.input_upper[i]);
+        lo.is_finite().then(|| ((hi + lo) / 2.0, (hi - lo) / 2.0))
+    }
+
     fn check(&self) -> Result<(), FlopError> {
         let bad = |what| Err(FlopError::NonFiniteSetting { what });
         if self.intervals == 0 || self.substeps == 0 || self.memory == 0 || self.max_iterations == 0
@@ -249,14 +256,9 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Nmpc<P, N, M> {
     /// v of an input: the inverse of u = c + r tanh(v), an input at or past a bound
     /// taken just inside it.
     fn to_free(&self, u: &SVector<f64, M>) -> SVector<f64, M> {
-        SVector::from_fn(|i, _| {
-            let (lo, hi) = (self.settings.input_lower[i], self.settings.input_upper[i]);
-            if lo.is_finite() {
-                let (c, r) = ((hi + lo) / 2.0, (hi - lo) / 2.0);
-                ((u[i] - c) / r).clamp(-1.0 + 1e-9, 1.0 - 1e-9).atanh()
-            } else {
-                u[i]
-            }
+        SVector::from_fn(|i, _| match self.settings.bounds(i) {
+            Some((c, r)) => ((u[i] - c) / r).clamp(-1.0 + 1e-9, 1.0 - 1e-9).atanh(),
+            None => u[i],
         })
     }
 
@@ -266,7 +268,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Nmpc<P, N, M> {
     /// limit the input is within 0.5 % of its bound.
     fn unsaturate_plan(&mut self) {
         for (k, v) in self.plan.iter_mut().enumerate() {
-            if self.settings.input_lower[k % M].is_finite() {
+            if self.settings.bounds(k % M).is_some() {
                 *v = v.clamp(-FREE_LIMIT, FREE_LIMIT);
             }
         }
@@ -369,26 +371,17 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Shooting<'_, P, N, M> {
 
     /// u = c + r tanh(v) for bounded inputs, v otherwise.
     fn input(&self, v: &[f64]) -> SVector<f64, M> {
-        SVector::from_fn(|i, _| {
-            let (lo, hi) = (self.settings.input_lower[i], self.settings.input_upper[i]);
-            if lo.is_finite() {
-                (hi + lo) / 2.0 + (hi - lo) / 2.0 * v[i].tanh()
-            } else {
-                v[i]
-            }
+        SVector::from_fn(|i, _| match self.settings.bounds(i) {
+            Some((c, r)) => c + r * v[i].tanh(),
+            None => v[i],
         })
     }
 
     /// du/dv, entry by entry.
     fn input_slope(&self, v: &[f64]) -> SVector<f64, M> {
-        SVector::from_fn(|i, _| {
-            let (lo, hi) = (self.settings.input_lower[i], self.settings.input_upper[i]);
-            if lo.is_finite() {
-                let t = v[i].tanh();
-                (hi - lo) / 2.0 * (1.0 - t * t)
-            } else {
-                1.0
-            }
+        SVector::from_fn(|i, _| match self.settings.bounds(i) {
+            Some((_, r)) => r * (1.0 - v[i].tanh().powi(2)),
+            None => 1.0,
         })
     }
 

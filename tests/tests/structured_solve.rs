@@ -2,7 +2,7 @@
 //! and of the S-weighted eq 97, against the pivoted solve, and the controller's
 //! fallback when a pivot of the planned elimination vanishes.
 
-use flop_runtime::{linalg, plant, FlopController, Plant, SMatrix, SVector};
+use flop_runtime::{linalg, plant, FlopController, Pivots, Plant, SMatrix, SVector};
 use models::cartpole::CartPole;
 use models::scalar::ScalarTanh;
 use rand::rngs::StdRng;
@@ -41,30 +41,42 @@ plant! {
     }
 }
 
+/// Over 2,000 random trials from `seed`, each giving a planned solution, its pivots and
+/// the pivoted solution of the same system: the worst relative difference where the
+/// planned solve trusts itself, and how many trials it trusted.
+fn compare_trials<const N: usize>(
+    seed: u64,
+    mut trial: impl FnMut(&mut StdRng) -> (SVector<f64, N>, Pivots, SVector<f64, N>),
+) -> (f64, usize) {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let threshold = flop_runtime::controller::STRUCTURED_PIVOT_RATIO;
+    let (mut worst, mut trusted) = (0.0f64, 0);
+    for _ in 0..2000 {
+        let (planned, pivots, pivoted) = trial(&mut rng);
+        assert_eq!(pivots.exceed(threshold), pivots.ratio() > threshold);
+        if pivots.exceed(threshold) {
+            trusted += 1;
+            worst = worst.max((planned - pivoted).amax() / pivoted.amax().max(1.0));
+        }
+    }
+    (worst, trusted)
+}
+
 /// The worst relative difference between the planned and the pivoted solve over
 /// random states, Δτ and right-hand sides, where the planned solve trusts itself.
 fn worst<P: Plant<N, M>, const N: usize, const M: usize>(
     plant: &P,
     sample: impl Fn(&mut StdRng) -> (SVector<f64, N>, SVector<f64, M>),
 ) -> (f64, usize) {
-    let mut rng = StdRng::seed_from_u64(7);
-    let (mut worst, mut trusted) = (0.0f64, 0);
-    for _ in 0..2000 {
-        let (x, u) = sample(&mut rng);
+    compare_trials(7, |rng| {
+        let (x, u) = sample(rng);
         let phi = plant.drift_jacobian(&x) + plant.input_jacobian(&x, &u);
         let g = -1.0 / rng.gen_range(0.01..2.0);
         let rhs = SVector::<f64, N>::from_fn(|_, _| rng.gen_range(-10.0..10.0));
         let (planned, pivots) = plant.solve_shifted_transpose(&phi, g, &rhs);
         let (pivoted, _) = linalg::solve(phi.transpose() + SMatrix::identity() * g, rhs);
-        let threshold = flop_runtime::controller::STRUCTURED_PIVOT_RATIO;
-        assert_eq!(pivots.exceed(threshold), pivots.ratio() > threshold);
-        if pivots.exceed(threshold) {
-            trusted += 1;
-            let scale = pivoted.amax().max(1.0);
-            worst = worst.max((planned - pivoted).amax() / scale);
-        }
-    }
-    (worst, trusted)
+        (planned, pivots, pivoted)
+    })
 }
 
 #[test]
@@ -95,10 +107,8 @@ fn worst_weighted<P: Plant<N, M>, const N: usize, const M: usize>(
     plant: &P,
     sample: impl Fn(&mut StdRng) -> (SVector<f64, N>, SVector<f64, M>),
 ) -> (f64, usize) {
-    let mut rng = StdRng::seed_from_u64(11);
-    let (mut worst, mut trusted) = (0.0f64, 0);
-    for _ in 0..2000 {
-        let (x, u) = sample(&mut rng);
+    compare_trials(11, |rng| {
+        let (x, u) = sample(rng);
         let phi = plant.drift_jacobian(&x) + plant.input_jacobian(&x, &u);
         let b = plant.input_matrix(&x);
         let l = SMatrix::<f64, N, N>::from_fn(|_, _| rng.gen_range(-1.0..1.0));
@@ -113,12 +123,8 @@ fn worst_weighted<P: Plant<N, M>, const N: usize, const M: usize>(
         let rhs = SVector::<f64, N>::from_fn(|_, _| rng.gen_range(-10.0..10.0));
         let (planned, pivots) = plant.solve_weighted_system(&system, &rhs);
         let (pivoted, _) = linalg::solve(system, rhs);
-        if pivots.exceed(flop_runtime::controller::STRUCTURED_PIVOT_RATIO) {
-            trusted += 1;
-            worst = worst.max((planned - pivoted).amax() / pivoted.amax().max(1.0));
-        }
-    }
-    (worst, trusted)
+        (planned, pivots, pivoted)
+    })
 }
 
 #[test]
