@@ -590,23 +590,22 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         if !linalg::all_finite(x) {
             return Err(non_finite_state(x));
         }
-        let lambda = match self.g_shift {
-            Some(g) if P::STRUCTURED_SOLVE => {
-                let eval = self.plant.fused(x);
-                let rhs = self.rhs(x, &eval);
-                let (lambda, pivots) =
-                    self.plant
-                        .solve_shifted_transpose(&eval.phi_jacobian, g, &rhs);
-                // Only the entries that reach u need to be finite; the others are
-                // dead code once the input is formed from the reaching ones alone.
-                if trusted(&pivots, &lambda, |i| P::INPUT_ROWS[i]) {
-                    lambda
-                } else {
-                    self.pivoted_fixed_b_costate(x)?
-                }
+        if let (Some(g), true) = (self.g_shift, P::STRUCTURED_SOLVE) {
+            let eval = self.plant.fused(x);
+            let rhs = self.rhs(x, &eval);
+            let (lambda, pivots) = self
+                .plant
+                .solve_shifted_transpose(&eval.phi_jacobian, g, &rhs);
+            let u = self.input_from_costate(&lambda);
+            // One finiteness test covers λ and u: u is formed from the entries of λ
+            // that reach it, and a non-finite term (±inf, or NaN, times any finite
+            // gain, 0 included) leaves every sum it enters non-finite. The entries
+            // that cannot reach u are dead code here.
+            if pivots.exceed(STRUCTURED_PIVOT_RATIO) && linalg::all_finite(&u) {
+                return Ok(self.keep(u));
             }
-            _ => self.pivoted_fixed_b_costate(x)?,
-        };
+        }
+        let lambda = self.pivoted_fixed_b_costate(x)?;
         self.finish(self.input_from_costate(&lambda))
     }
 
@@ -680,6 +679,12 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         if !linalg::all_finite(&u) {
             return Err(FlopError::NonFiniteOutput);
         }
+        Ok(self.keep(u))
+    }
+
+    /// Clamps a finite input to the input limits if set and keeps it as the last input.
+    #[inline]
+    fn keep(&mut self, u: SVector<f64, M>) -> SVector<f64, M> {
         let u = match &self.input_limits {
             // max then min, not `clamp`: the limits were checked when set, and this
             // keeps the step free of `clamp`'s panic path.
@@ -687,7 +692,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
             None => u,
         };
         self.last_input = u;
-        Ok(u)
+        u
     }
 
     /// Clamps every input the controller returns to [`lower`, `upper`] (±inf for no

@@ -38,6 +38,44 @@ pub fn all_finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> boo
     all_finite_where(m, |_| true)
 }
 
+/// The largest |v| over `values` (0 for none), by one plain compare per entry (on
+/// x86-64 one `maxsd`, where `f64::max` adds five instructions per call to order NaN).
+/// A NaN after the first entry is passed over, as a fold of `f64::max` would; a NaN
+/// first entry gives NaN, so that a pivot test against the result fails. The planned
+/// eliminations of `plant!` size their terms with it.
+#[inline(always)]
+pub fn largest_magnitude<const K: usize>(values: [f64; K]) -> f64 {
+    match values.split_first() {
+        None => 0.0,
+        Some((first, rest)) => rest.iter().fold(first.abs(), |acc, v| {
+            let m = v.abs();
+            if m > acc {
+                m
+            } else {
+                acc
+            }
+        }),
+    }
+}
+
+/// The smallest |v| over `values` (+inf for none), by one plain compare per entry,
+/// with NaN treated as in [`largest_magnitude`]: the planned eliminations' smallest
+/// pivot.
+#[inline(always)]
+pub fn smallest_magnitude<const K: usize>(values: [f64; K]) -> f64 {
+    match values.split_first() {
+        None => f64::INFINITY,
+        Some((first, rest)) => rest.iter().fold(first.abs(), |acc, v| {
+            let m = v.abs();
+            if m < acc {
+                m
+            } else {
+                acc
+            }
+        }),
+    }
+}
+
 /// Solves `a · y = b` by Gaussian elimination with partial pivoting. Returns the solution
 /// and the smallest |pivot| (0 when `a` is exactly singular): compared with the size of
 /// the entries, a cheap indicator of near-singularity.
@@ -227,6 +265,28 @@ pub fn pseudo_inverse<const R: usize, const C: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn magnitudes_agree_with_folds_of_max_and_min_and_fail_pivot_tests_on_a_first_nan() {
+        let values = [-3.0, 0.5, -0.0, 7.25, -7.5, 1e-300];
+        assert_eq!(largest_magnitude(values), 7.5);
+        assert_eq!(smallest_magnitude(values), 0.0);
+        assert_eq!(smallest_magnitude([-2.0, 4.0, -1.5]), 1.5);
+        assert_eq!(largest_magnitude([f64::NEG_INFINITY, 1.0]), f64::INFINITY);
+        assert_eq!(largest_magnitude::<0>([]), 0.0);
+        assert_eq!(smallest_magnitude::<0>([]), f64::INFINITY);
+        // A later NaN is passed over, as f64::max and f64::min pass it over.
+        let later = [2.0, f64::NAN, -5.0];
+        assert_eq!(largest_magnitude(later), 5.0);
+        assert_eq!(smallest_magnitude(later), 2.0);
+        // A NaN first entry gives NaN: a pivot test `smallest > ratio * scale` fails.
+        let first = [f64::NAN, 2.0, -5.0];
+        assert!(largest_magnitude(first).is_nan());
+        assert!(smallest_magnitude(first).is_nan());
+        let nan_pivot_trusted = smallest_magnitude(first) > 1e-6 * largest_magnitude(later);
+        let nan_scale_trusted = smallest_magnitude(later) > 1e-6 * largest_magnitude(first);
+        assert!(!nan_pivot_trusted && !nan_scale_trusted);
+    }
 
     #[test]
     fn all_finite_tells_every_non_finite_value_and_only_those() {

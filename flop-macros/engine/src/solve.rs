@@ -111,16 +111,16 @@ pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
     // The size of the terms: |g| and the entries of Φ̃ that can be non-zero. A pivot
     // is judged against them, so that a sum that cancelled (Φ̃_ii + g ≈ 0) counts as
     // small even when it is the only entry of its row.
-    let mut max = quote!(g.abs());
+    let mut terms = vec![quote!(g)];
     for (i, row) in phi_tilde.iter().enumerate() {
         for (j, &nonzero) in row.iter().enumerate() {
             if nonzero {
                 let (li, lj) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                max = quote!(#max.max(phi[(#li, #lj)].abs()));
+                terms.push(quote!(phi[(#li, #lj)]));
             }
         }
     }
-    eliminate(&pattern, loads, max)
+    eliminate(&pattern, loads, terms)
 }
 
 /// The body of `solve_weighted_system(&self, system, rhs) -> (SVector, Pivots)`: M λ =
@@ -129,31 +129,33 @@ pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
 pub fn emit_weighted_solve(phi_tilde: &[Vec<bool>], input_rows: &[bool]) -> TokenStream {
     let pattern = weighted_system_pattern(phi_tilde, input_rows);
     let mut loads = Vec::new();
-    let mut max: Option<TokenStream> = None;
+    let mut terms = Vec::new();
     for (i, row) in pattern.iter().enumerate() {
         for (j, &nonzero) in row.iter().enumerate() {
             if nonzero {
                 let name = a(i, j);
                 let (li, lj) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
                 loads.push(quote!(let #name = system[(#li, #lj)];));
-                max = Some(match max {
-                    None => quote!(#name.abs()),
-                    Some(m) => quote!(#m.max(#name.abs())),
-                });
+                terms.push(quote!(#name));
             }
         }
     }
-    eliminate(&pattern, loads, max.unwrap_or_else(|| quote!(0.0)))
+    eliminate(&pattern, loads, terms)
 }
 
 /// The elimination of M λ = rhs for M's `pattern`: `loads` bind each entry that can be
-/// non-zero to `a_i_j`, `scale` is the size of the terms. Natural pivot order, fill
+/// non-zero to `a_i_j`; the largest |term| of `terms` is the size of the terms, the
+/// pivots' yardstick. Natural pivot order, fill
 /// tracked, one `let` per surviving update; returns λ and its `Pivots`.
-fn eliminate(pattern: &[Vec<bool>], loads: Vec<TokenStream>, scale: TokenStream) -> TokenStream {
+fn eliminate(
+    pattern: &[Vec<bool>],
+    loads: Vec<TokenStream>,
+    terms: Vec<TokenStream>,
+) -> TokenStream {
     let n = pattern.len();
     let mut p = pattern.to_vec();
     let mut code = loads;
-    code.push(quote!(let scale = #scale;));
+    code.push(quote!(let scale = ::flop_runtime::linalg::largest_magnitude([#(#terms),*]);));
     let b = |i: usize| format_ident!("b_{}", i);
     let inv = |k: usize| format_ident!("inv_{}", k);
     for i in 0..n {
@@ -202,19 +204,17 @@ fn eliminate(pattern: &[Vec<bool>], loads: Vec<TokenStream>, scale: TokenStream)
             quote!(let #yk = (#bk #(#terms)*) * #invk;)
         });
     }
-    let fold_abs = |names: Vec<Ident>, op: TokenStream| {
-        let mut it = names.into_iter();
-        let first = it.next().map_or_else(|| quote!(0.0), |f| quote!(#f.abs()));
-        it.fold(first, |acc, v| quote!(#acc.#op(#v.abs())))
-    };
-    let min = fold_abs((0..n).map(|k| a(k, k)).collect(), quote!(min));
+    let pivots = (0..n).map(|k| a(k, k));
     let ys = (0..n).map(y);
     let len = Literal::usize_unsuffixed(n);
     quote! {
         #(#code)*
         (
             ::flop_runtime::SVector::<f64, #len>::from([#(#ys),*]),
-            ::flop_runtime::Pivots { smallest: #min, scale },
+            ::flop_runtime::Pivots {
+                smallest: ::flop_runtime::linalg::smallest_magnitude([#(#pivots),*]),
+                scale,
+            },
         )
     }
 }
