@@ -20,9 +20,9 @@ plant! {
         }
         cost {
             target { theta: 0.5, omega: 0.0 }
-            Q = diag(10.0, 1.0);
+            Q = diag(100.0, 10.0);
             R = diag(1.0);
-            penalty = 0.1 * (theta.cos().powi(2) + 1.0).sqrt() + (-(omega.powi(2))).exp();
+            penalty = 0.1 * (theta.cos().powi(2) + 1.0).sqrt() - (-(omega.powi(2))).exp();
             dtau = 0.1;
         }
     }
