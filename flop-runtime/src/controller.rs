@@ -16,7 +16,7 @@ use crate::input_solve::{minimise_input, NewtonSettings, SolveReport};
 use crate::linalg;
 #[allow(unused_imports)]
 use crate::math::Real as _;
-use crate::plant::{CostSpec, FusedEval, Pivots, Plant};
+use crate::plant::{CostSpec, FusedEval, Pivots, Plant, Shift};
 use crate::validate::check_cost;
 
 /// A feedback controller: the simulator's view of FLOP, LQR and the others.
@@ -145,7 +145,7 @@ pub struct FlopController<P, const N: usize, const M: usize> {
     g: SMatrix<f64, N, N>,
     /// g when G = g I (as −I/Δτ is): the costate system is then Φ̃ᵀ + g I, which the
     /// plant's structured solve handles.
-    g_shift: Option<f64>,
+    g_shift: Option<Shift>,
     /// Whether 𝒜 is exactly zero (a fixed linearisation where ∂(h u)/∂x vanishes), so
     /// Φ̃ = Φ needs no addition.
     input_jacobian_is_zero: bool,
@@ -244,7 +244,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         };
         Ok(Self {
             g: -SMatrix::identity() / cost.dtau,
-            g_shift: Some(-1.0 / cost.dtau),
+            g_shift: Some(Shift::new(-1.0 / cost.dtau)),
             q_diagonal: (0..N)
                 .all(|i| (0..N).all(|j| i == j || cost.q[(i, j)] == 0.0))
                 .then(|| cost.q.diagonal()),
@@ -338,7 +338,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         }
         let shift = g[(0, 0)];
         let scalar = (0..N).all(|i| (0..N).all(|j| g[(i, j)] == if i == j { shift } else { 0.0 }));
-        self.g_shift = scalar.then_some(shift);
+        self.g_shift = scalar.then(|| Shift::new(shift));
         self.g = g;
         Ok(())
     }
@@ -480,7 +480,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     fn solve_structured(
         &self,
         phi: &SMatrix<f64, N, N>,
-        g: f64,
+        g: Shift,
         rhs: SVector<f64, N>,
     ) -> Result<SVector<f64, N>, FlopError> {
         let planned = self.plant.solve_shifted_transpose(phi, g, &rhs);

@@ -57,7 +57,7 @@ pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
 #[cfg(feature = "std")]
 pub use nmpc::{Nmpc, NmpcReport, NmpcSettings};
-pub use plant::{CostSpec, FusedEval, Pivots, Plant};
+pub use plant::{CostSpec, FusedEval, Pivots, Plant, Shift};
 #[cfg(feature = "std")]
 pub use sim::{
     simulate, simulate_with, Disturbance, DisturbanceKind, Integrator, Perturbations, SensorNoise,

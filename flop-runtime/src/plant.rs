@@ -112,9 +112,10 @@ pub trait Plant<const N: usize, const M: usize> {
     fn solve_shifted_transpose(
         &self,
         phi: &SMatrix<f64, N, N>,
-        g: f64,
+        shift: Shift,
         rhs: &SVector<f64, N>,
     ) -> (SVector<f64, N>, Pivots) {
+        let g = shift.g();
         let scale = phi.amax().max(g.abs());
         let (lambda, smallest) =
             crate::linalg::solve(phi.transpose() + SMatrix::<f64, N, N>::identity() * g, *rhs);
@@ -139,6 +140,35 @@ pub trait Plant<const N: usize, const M: usize> {
                 scale: system.amax(),
             },
         )
+    }
+}
+
+/// The scalar shift g of the system Φ̃ᵀ + g I (g = −1/Δτ for G = −I/Δτ) and its
+/// reciprocal, formed once, when the controller is set up: the planned elimination of
+/// [`Plant::solve_shifted_transpose`] multiplies by 1/g where a pivot is g alone, rather
+/// than dividing on every step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shift {
+    g: f64,
+    inv: f64,
+}
+
+impl Shift {
+    /// The shift `g` and 1/g (±inf for g = 0, as `1.0 / g` gives it).
+    pub fn new(g: f64) -> Self {
+        Self { g, inv: 1.0 / g }
+    }
+
+    /// g.
+    #[inline]
+    pub fn g(&self) -> f64 {
+        self.g
+    }
+
+    /// 1/g.
+    #[inline]
+    pub fn inv(&self) -> f64 {
+        self.inv
     }
 }
 

@@ -30,7 +30,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use flop_runtime::sim::{step, Integrator};
-use flop_runtime::{linalg, FlopController, Plant, SVector};
+use flop_runtime::{linalg, FlopController, Plant, SVector, Shift};
 use models::car::bike::Bike;
 use models::car::cornering;
 use models::car::cruise::{self, Limits};
@@ -114,6 +114,7 @@ fn cartpole(rounds: usize) {
     let plant = CartPole::default();
     let cost = eq84_cost();
     let shared = Shared::new(plant.params, &cost);
+    let shift = Shift::new(shared.g);
     let xs = states(STATES);
     let mut eq84 = FlopController::new(plant, cost).expect("controller");
     let mut eq97 = FlopController::new(plant, CartPole::default_cost()).expect("controller");
@@ -162,7 +163,7 @@ fn cartpole(rounds: usize) {
                     // pivot ratio, finite output.
                     let e = plant.fused(x);
                     let rhs = SVector::from(shared.q).component_mul(x) + e.penalty_gradient;
-                    let (l, _) = plant.solve_shifted_transpose(&e.phi_jacobian, shared.g, &rhs);
+                    let (l, _) = plant.solve_shifted_transpose(&e.phi_jacobian, shift, &rhs);
                     shared.r_inv * (shared.b2 * l[2] + shared.b3 * l[3])
                 })
             }),

@@ -2,7 +2,7 @@
 //! and of the S-weighted eq 97, against the pivoted solve, and the controller's
 //! fallback when a pivot of the planned elimination vanishes.
 
-use flop_runtime::{linalg, plant, FlopController, Pivots, Plant, SMatrix, SVector};
+use flop_runtime::{linalg, plant, FlopController, Pivots, Plant, SMatrix, SVector, Shift};
 use models::cartpole::CartPole;
 use models::scalar::ScalarTanh;
 use rand::rngs::StdRng;
@@ -73,7 +73,7 @@ fn worst<P: Plant<N, M>, const N: usize, const M: usize>(
         let phi = plant.drift_jacobian(&x) + plant.input_jacobian(&x, &u);
         let g = -1.0 / rng.gen_range(0.01..2.0);
         let rhs = SVector::<f64, N>::from_fn(|_, _| rng.gen_range(-10.0..10.0));
-        let (planned, pivots) = plant.solve_shifted_transpose(&phi, g, &rhs);
+        let (planned, pivots) = plant.solve_shifted_transpose(&phi, Shift::new(g), &rhs);
         let (pivoted, _) = linalg::solve(phi.transpose() + SMatrix::identity() * g, rhs);
         (planned, pivots, pivoted)
     })
@@ -202,7 +202,7 @@ fn a_vanishing_pivot_falls_back_to_the_pivoted_solve() {
     cost.dtau = 1.0 / plant.params.k; // g = −k: the planned first pivot is 0
     let x = SVector::from([0.3, -0.2]);
     let phi = plant.drift_jacobian(&x);
-    let (_, pivots) = plant.solve_shifted_transpose(&phi, -plant.params.k, &x);
+    let (_, pivots) = plant.solve_shifted_transpose(&phi, Shift::new(-plant.params.k), &x);
     assert_eq!(pivots.ratio(), 0.0);
     assert!(!pivots.exceed(0.0));
     let mut flop = FlopController::new(plant, cost).expect("controller");

@@ -591,7 +591,7 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
             /// (Φ̃ᵀ + g I) λ = rhs by an elimination planned for this plant's sparsity,
             /// without pivoting; returns λ, the smallest |pivot| and the size of the terms.
             #[inline]
-            fn solve_shifted_transpose(&self, phi: &::flop_runtime::SMatrix<f64, #n, #n>, g: f64, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
+            fn solve_shifted_transpose(&self, phi: &::flop_runtime::SMatrix<f64, #n, #n>, shift: ::flop_runtime::Shift, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
                 #structured_solve
             }
 

@@ -87,12 +87,14 @@ fn a(i: usize, j: usize) -> Ident {
     format_ident!("a_{}_{}", i, j)
 }
 
-/// The body of `solve_shifted_transpose(&self, phi, g, rhs) -> (SVector, Pivots)` for
-/// the pattern of Φ̃: the solution, the smallest |pivot| and the size of the terms,
-/// max(|g|, max |Φ̃_ij|).
+/// The body of `solve_shifted_transpose(&self, phi, shift, rhs) -> (SVector, Pivots)`
+/// for the pattern of Φ̃: the solution, the smallest |pivot| and the size of the terms,
+/// max(|g|, max |Φ̃_ij|). A pivot that is g alone (Φ̃_kk ≡ 0, no update reaches it) is
+/// inverted once per controller, by `shift.inv()`, not once per step.
 pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
     let pattern = system_pattern(phi_tilde);
-    let mut loads = Vec::new();
+    let mut loads = vec![quote!(let g = shift.g();)];
+    let known_inverse: Vec<bool> = (0..pattern.len()).map(|k| !phi_tilde[k][k]).collect();
     for (i, row) in pattern.iter().enumerate() {
         for (j, &nonzero) in row.iter().enumerate() {
             if !nonzero {
@@ -120,7 +122,7 @@ pub fn emit_solve(phi_tilde: &[Vec<bool>]) -> TokenStream {
             }
         }
     }
-    eliminate(&pattern, loads, terms)
+    eliminate(&pattern, loads, terms, &known_inverse)
 }
 
 /// The body of `solve_weighted_system(&self, system, rhs) -> (SVector, Pivots)`: M λ =
@@ -140,17 +142,20 @@ pub fn emit_weighted_solve(phi_tilde: &[Vec<bool>], input_rows: &[bool]) -> Toke
             }
         }
     }
-    eliminate(&pattern, loads, terms)
+    eliminate(&pattern, loads, terms, &vec![false; pattern.len()])
 }
 
 /// The elimination of M λ = rhs for M's `pattern`: `loads` bind each entry that can be
 /// non-zero to `a_i_j`; the largest |term| of `terms` is the size of the terms, the
-/// pivots' yardstick. Natural pivot order, fill
-/// tracked, one `let` per surviving update; returns λ and its `Pivots`.
+/// pivots' yardstick; `known_inverse[k]`: the load of `a_k_k` is the shift g, whose
+/// reciprocal `shift.inv()` is at hand. Natural pivot order, fill tracked, one `let` per
+/// surviving update; a pivot used once (by its own unknown) divides rather than forms
+/// a reciprocal. Returns λ and its `Pivots`.
 fn eliminate(
     pattern: &[Vec<bool>],
     loads: Vec<TokenStream>,
     terms: Vec<TokenStream>,
+    known_inverse: &[bool],
 ) -> TokenStream {
     let n = pattern.len();
     let mut p = pattern.to_vec();
@@ -162,9 +167,19 @@ fn eliminate(
         let (bi, li) = (b(i), Literal::usize_unsuffixed(i));
         code.push(quote!(let #bi = rhs[#li];));
     }
+    // Whether the pivot a_k_k is still its load (no update has reached it), and whether
+    // the back substitution divides by it (no reciprocal was formed).
+    let mut pristine = vec![true; n];
+    let mut divides = vec![false; n];
     for k in 0..n {
         let (akk, invk, bk) = (a(k, k), inv(k), b(k));
-        code.push(quote!(let #invk = 1.0 / #akk;));
+        if pristine[k] && known_inverse[k] {
+            code.push(quote!(let #invk = shift.inv();));
+        } else if (k + 1..n).any(|i| p[i][k]) {
+            code.push(quote!(let #invk = 1.0 / #akk;));
+        } else {
+            divides[k] = true;
+        }
         for i in k + 1..n {
             if !p[i][k] {
                 continue;
@@ -178,6 +193,7 @@ fn eliminate(
                 }
                 let (aij, akj) = (a(i, j), a(k, j));
                 if p[i][j] {
+                    pristine[i] &= i != j;
                     code.push(quote!(let #aij = #aij - #f * #akj;));
                 } else {
                     p[i][j] = true;
@@ -198,10 +214,16 @@ fn eliminate(
                 quote!(- #akj * #yj)
             })
             .collect();
-        code.push(if terms.is_empty() {
-            quote!(let #yk = #bk * #invk;)
+        let sum = if terms.is_empty() {
+            quote!(#bk)
         } else {
-            quote!(let #yk = (#bk #(#terms)*) * #invk;)
+            quote!((#bk #(#terms)*))
+        };
+        let akk = a(k, k);
+        code.push(if divides[k] {
+            quote!(let #yk = #sum / #akk;)
+        } else {
+            quote!(let #yk = #sum * #invk;)
         });
     }
     let pivots = (0..n).map(|k| a(k, k));

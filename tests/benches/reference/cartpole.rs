@@ -31,6 +31,9 @@ pub struct Shared {
     pub q: [f64; 4],
     pub r_inv: f64,
     pub g: f64,
+    /// 1/g and 1/l, computed once: the step multiplies by them.
+    pub inv_g: f64,
+    pub inv_l: f64,
     /// The non-zero entries of B = h(0): [0, 0, 1/M, −1/(M l)].
     pub b2: f64,
     pub b3: f64,
@@ -48,6 +51,8 @@ impl Shared {
             ],
             r_inv: 1.0 / cost.r[(0, 0)],
             g: -1.0 / cost.dtau,
+            inv_g: -cost.dtau,
+            inv_l: 1.0 / params.l,
             b2: 1.0 / params.m_cart,
             b3: -1.0 / (params.m_cart * params.l),
         }
@@ -84,8 +89,8 @@ pub fn hand_written(s: &Shared, x: &SVector<f64, 4>) -> Option<f64> {
     let p21 =
         (p.m_pole * cs * t3 + p.m_pole * p.g * sn * sn - 2.0 * p.m_pole * sn * cs * phi2) * inv_den;
     let p23 = 2.0 * p.m_pole * p.l * sn * omega * inv_den;
-    let p31 = (p.g * cs + sn * phi2 - cs * p21) / p.l;
-    let p33 = -cs * p23 / p.l;
+    let p31 = (p.g * cs + sn * phi2 - cs * p21) * s.inv_l;
+    let p33 = -cs * p23 * s.inv_l;
     // γ_θ of eq 95.
     let (tp, tm) = (theta + PI, theta - PI);
     let gamma = 2.0 * p.k1 * p.a1 * theta * (-p.a1 * theta * theta).exp()
@@ -96,8 +101,8 @@ pub fn hand_written(s: &Shared, x: &SVector<f64, 4>) -> Option<f64> {
     let r2 = s.q[2] * v;
     let r3 = s.q[3] * omega;
     let g = s.g;
-    let l0 = r0 / g;
-    let l2 = (r2 - l0) / g;
+    let l0 = r0 * s.inv_g;
+    let l2 = (r2 - l0) * s.inv_g;
     let r1 = r1 - p21 * l2;
     let r3 = r3 - p23 * l2;
     let det = g * (p33 + g) - p31;
@@ -105,7 +110,7 @@ pub fn hand_written(s: &Shared, x: &SVector<f64, 4>) -> Option<f64> {
         return None;
     }
     let l3 = (g * r3 - r1) / det;
-    let l1 = (r1 - p31 * l3) / g;
+    let l1 = (r1 - p31 * l3) * s.inv_g;
     let _ = l1; // B's first two entries are 0: λ0 and λ1 do not reach u.
     let u = s.r_inv * (s.b2 * l2 + s.b3 * l3);
     u.is_finite().then_some(u)
