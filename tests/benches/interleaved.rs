@@ -305,7 +305,14 @@ fn car(rounds: usize) {
         ),
         (
             "bike: eq 84 step, re-linearised (cornering)",
-            Box::new(|| over_bike(&mut |x| bike_flop.control(x).map_or(0.0, |u| u[0]))),
+            // Each step from u_T (`reset`): over unrelated states, a step linearised
+            // at the previous state's input would make the pass a recurrence in u.
+            Box::new(|| {
+                over_bike(&mut |x| {
+                    bike_flop.reset();
+                    bike_flop.control(x).map_or(0.0, |u| u[0])
+                })
+            }),
         ),
         (
             "cruise: generated fused evaluation",
@@ -321,7 +328,14 @@ fn car(rounds: usize) {
         ),
         (
             "cruise: eq 110 step (Newton on g(u))",
-            Box::new(|| over_cruise(&mut |x| cruise_flop.control(x).map_or(0.0, |u| u[0]))),
+            // Newton from u_T at every state (`reset`), not from the previous state's
+            // input; the next row has the warm starts of a trajectory.
+            Box::new(|| {
+                over_cruise(&mut |x| {
+                    cruise_flop.reset();
+                    cruise_flop.control(x).map_or(0.0, |u| u[0])
+                })
+            }),
         ),
         (
             "cruise: eq 110 step along the scenario",
@@ -417,7 +431,15 @@ fn rigid13(rounds: usize) {
         ),
         (
             "rigid13: eq 84 step, re-linearised",
-            Box::new(|| over(&mut |x| flop.control(x).map_or(0.0, |u| u[0]))),
+            // Each step from u_T (`reset`): linearised at the previous state's input,
+            // the pass would be a recurrence in u, which drifted after ~200 rounds
+            // into inputs whose steps cost 3 × as much.
+            Box::new(|| {
+                over(&mut |x| {
+                    flop.reset();
+                    flop.control(x).map_or(0.0, |u| u[0])
+                })
+            }),
         ),
     ];
     let mut samples = interleave(&mut variants, rounds, STATES);

@@ -105,7 +105,11 @@ fn cruise_group(c: &mut Criterion) {
     let mut eq110 = FlopController::new(plant, cost).expect("controller");
     let laws: Vec<Law<3>> = vec![(
         "control eq110",
-        Box::new(|x| eq110.control(x).map_or(0.0, |u| u[0])),
+        // Newton from u_T at every state, not from the previous (unrelated) state's input.
+        Box::new(|x| {
+            eq110.reset();
+            eq110.control(x).map_or(0.0, |u| u[0])
+        }),
     )];
     let u = SVector::from([100.0, 100.0]);
     model_group(c, "cruise", &plant, &xs, laws, (u, cruise::STEP));
@@ -117,7 +121,11 @@ fn bike_group(c: &mut Criterion) {
     let mut flop = cornering::flop(plant, Bike::default_cost()).expect("controller");
     let laws: Vec<Law<9>> = vec![(
         "control eq84 every step",
-        Box::new(|x| flop.control(x).map_or(0.0, |u| u[0])),
+        // Linearised at u_T at every state, not at the previous (unrelated) state's input.
+        Box::new(|x| {
+            flop.reset();
+            flop.control(x).map_or(0.0, |u| u[0])
+        }),
     )];
     let u = SVector::from([0.05, 100.0, 100.0]);
     model_group(c, "bike", &plant, &xs, laws, (u, cornering::STEP));
