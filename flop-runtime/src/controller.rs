@@ -426,8 +426,8 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         eval: &FusedEval<N, M>,
     ) -> Result<SVector<f64, N>, FlopError> {
         match self.g_shift {
-            Some(g) if P::STRUCTURED_SOLVE => {
-                self.solve_structured(&eval.phi_jacobian, g, self.rhs(x, eval))
+            Some(shift) if P::STRUCTURED_SOLVE => {
+                self.solve_structured(&eval.phi_jacobian, shift, self.rhs(x, eval))
             }
             _ => self.pivoted_costate(x, eval),
         }
@@ -455,7 +455,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         phi: &SMatrix<f64, N, N>,
     ) -> Result<SVector<f64, N>, FlopError> {
         let (lambda, pivots) = planned;
-        if trusted(&pivots, &lambda, |_| true) {
+        if pivots.exceed(STRUCTURED_PIVOT_RATIO) && linalg::all_finite(&lambda) {
             Ok(lambda)
         } else {
             self.solve_costate(system(), rhs, phi)
@@ -480,10 +480,10 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     fn solve_structured(
         &self,
         phi: &SMatrix<f64, N, N>,
-        g: Shift,
+        shift: Shift,
         rhs: SVector<f64, N>,
     ) -> Result<SVector<f64, N>, FlopError> {
-        let planned = self.plant.solve_shifted_transpose(phi, g, &rhs);
+        let planned = self.plant.solve_shifted_transpose(phi, shift, &rhs);
         self.trust_or_pivot(planned, || phi.transpose() + self.g, rhs, phi)
     }
 
@@ -538,7 +538,9 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         match &self.law {
             Law::Plain | Law::InputPenalty(_) => {
                 let lambda = match self.g_shift {
-                    Some(g) if P::STRUCTURED_SOLVE => self.solve_structured(&phi, g, rhs)?,
+                    Some(shift) if P::STRUCTURED_SOLVE => {
+                        self.solve_structured(&phi, shift, rhs)?
+                    }
                     _ => self.solve_costate(phi.transpose() + self.g, rhs, &phi)?,
                 };
                 Ok(CostateStep {
@@ -590,12 +592,12 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         if !linalg::all_finite(x) {
             return Err(non_finite_state(x));
         }
-        if let (Some(g), true) = (self.g_shift, P::STRUCTURED_SOLVE) {
+        if let (Some(shift), true) = (self.g_shift, P::STRUCTURED_SOLVE) {
             let eval = self.plant.fused(x);
             let rhs = self.rhs(x, &eval);
-            let (lambda, pivots) = self
-                .plant
-                .solve_shifted_transpose(&eval.phi_jacobian, g, &rhs);
+            let (lambda, pivots) =
+                self.plant
+                    .solve_shifted_transpose(&eval.phi_jacobian, shift, &rhs);
             let u = self.input_from_costate(&lambda);
             // One finiteness test covers λ and u: u is formed from the entries of λ
             // that reach it, and a non-finite term (±inf, or NaN, times any finite
@@ -727,18 +729,6 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for FlopCo
     fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
         FlopController::control(self, x)
     }
-}
-
-/// Whether a planned elimination's result can be used: its pivots are not small
-/// against the terms ([`STRUCTURED_PIVOT_RATIO`]) and the entries of λ that `counts`
-/// are finite.
-#[inline]
-fn trusted<const N: usize>(
-    pivots: &Pivots,
-    lambda: &SVector<f64, N>,
-    counts: impl Fn(usize) -> bool,
-) -> bool {
-    pivots.exceed(STRUCTURED_PIVOT_RATIO) && linalg::all_finite_where(lambda, counts)
 }
 
 /// The error for a state with a non-finite entry: the first such entry. Out of line
