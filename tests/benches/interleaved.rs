@@ -30,11 +30,11 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use flop_runtime::sim::{step, Integrator};
-use flop_runtime::{linalg, FlopController, Plant, SVector, Shift};
+use flop_runtime::{linalg, lqr_design, Controller, FlopController, Plant, SVector, Shift};
 use models::car::bike::Bike;
 use models::car::cornering;
 use models::car::cruise::{self, Limits};
-use models::cartpole::CartPole;
+use models::cartpole::{catch_cost, CartPole};
 use models::scalar::ScalarTanh;
 use num_dual::{first_derivative, gradient, jacobian, Dual64, DualNum, DualSVec64};
 use oracle::Transcribed;
@@ -118,6 +118,10 @@ fn cartpole(rounds: usize) {
     let xs = states(STATES);
     let mut eq84 = FlopController::new(plant, cost).expect("controller");
     let mut eq97 = FlopController::new(plant, CartPole::default_cost()).expect("controller");
+    // The swing-up study's LQR (the energy method's catch): what a linear feedback costs.
+    let mut lqr = lqr_design(&plant, &catch_cost())
+        .expect("an LQR design")
+        .controller;
     let sum = |f: &mut dyn FnMut(&SVector<f64, 4>) -> f64| {
         xs.iter().map(|x| f(black_box(x))).sum::<f64>()
     };
@@ -154,6 +158,10 @@ fn cartpole(rounds: usize) {
         (
             "generated eq 97 step (S-weighted)",
             Box::new(|| sum(&mut |x| eq97.control(x).map_or(0.0, |u| u[0]))),
+        ),
+        (
+            "LQR step, u = u_T - K (x - x_T)",
+            Box::new(|| sum(&mut |x| lqr.control(0.0, x).map_or(0.0, |u| u[0]))),
         ),
         (
             "generated math alone: fused + planned solve",

@@ -14,12 +14,12 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use flop_runtime::sim::{step, Integrator};
-use flop_runtime::{FlopController, Plant, SVector};
+use flop_runtime::{lqr_design, Controller, FlopController, LinearFeedback, Plant, SVector};
 use models::car::bike::Bike;
 use models::car::cornering;
 use models::car::cruise::{self, Limits};
-use models::cartpole::CartPole;
-use models::scalar::ScalarTanh;
+use models::cartpole::{catch_cost, CartPole, EnergySwingUp};
+use models::scalar::{self as scalar_model, ScalarTanh};
 
 const STATES: usize = 1024;
 
@@ -65,11 +65,24 @@ fn scalar(c: &mut Criterion) {
     let xs: Vec<SVector<f64, 1>> = (0..STATES)
         .map(|k| SVector::from([-3.0 + 6.0 * k as f64 / STATES as f64]))
         .collect();
-    let mut flop = FlopController::new(plant, ScalarTanh::default_cost()).expect("controller");
-    let laws: Vec<Law<1>> = vec![(
-        "control eq84",
-        Box::new(|x| flop.control(x).map_or(0.0, |u| u[0])),
-    )];
+    let cost = ScalarTanh::default_cost();
+    let mut flop = FlopController::new(plant, cost).expect("controller");
+    // The LQR baseline of the scalar study (`models::scalar::run_lqr`).
+    let mut lqr = LinearFeedback {
+        gain: SVector::from([scalar_model::lqr_gain().expect("an LQR gain")]).transpose(),
+        x_target: cost.target,
+        u_target: *flop.target_input(),
+    };
+    let laws: Vec<Law<1>> = vec![
+        (
+            "control eq84",
+            Box::new(|x| flop.control(x).map_or(0.0, |u| u[0])),
+        ),
+        (
+            "control lqr",
+            Box::new(|x| lqr.control(0.0, x).map_or(0.0, |u| u[0])),
+        ),
+    ];
     model_group(c, "scalar", &plant, &xs, laws, (SVector::from([0.5]), 1e-3));
 }
 
@@ -78,6 +91,12 @@ fn cartpole(c: &mut Criterion) {
     let xs = reference::states(STATES);
     let mut eq84 = FlopController::new(plant, reference::eq84_cost()).expect("controller");
     let mut eq97 = FlopController::new(plant, CartPole::default_cost()).expect("controller");
+    // The baselines of the swing-up study: the energy method with its LQR catch, and
+    // that LQR alone.
+    let mut energy = EnergySwingUp::new(&plant).expect("the energy baseline");
+    let mut lqr = lqr_design(&plant, &catch_cost())
+        .expect("an LQR design")
+        .controller;
     let laws: Vec<Law<4>> = vec![
         (
             "control eq84",
@@ -86,6 +105,14 @@ fn cartpole(c: &mut Criterion) {
         (
             "control eq97",
             Box::new(|x| eq97.control(x).map_or(0.0, |u| u[0])),
+        ),
+        (
+            "control energy+lqr",
+            Box::new(|x| energy.control(0.0, x).map_or(0.0, |u| u[0])),
+        ),
+        (
+            "control lqr",
+            Box::new(|x| lqr.control(0.0, x).map_or(0.0, |u| u[0])),
         ),
     ];
     model_group(
@@ -119,14 +146,23 @@ fn bike_group(c: &mut Criterion) {
     let plant = Bike::default();
     let xs = car_states::bike_states(STATES);
     let mut flop = cornering::flop(plant, Bike::default_cost()).expect("controller");
-    let laws: Vec<Law<9>> = vec![(
-        "control eq84 every step",
-        // Linearised at u_T at every state, not at the previous (unrelated) state's input.
-        Box::new(|x| {
-            flop.reset();
-            flop.control(x).map_or(0.0, |u| u[0])
-        }),
-    )];
+    // The LQR baseline of the cornering study, at a steady 50 m turn at 15 m/s.
+    let mut lqr = cornering::lqr(&plant, 50.0, 15.0).expect("an LQR design");
+    let laws: Vec<Law<9>> = vec![
+        (
+            "control eq84 every step",
+            // Linearised at u_T at every state, not at the previous (unrelated) state's
+            // input.
+            Box::new(|x| {
+                flop.reset();
+                flop.control(x).map_or(0.0, |u| u[0])
+            }),
+        ),
+        (
+            "control lqr",
+            Box::new(|x| lqr.control(0.0, x).map_or(0.0, |u| u[0])),
+        ),
+    ];
     let u = SVector::from([0.05, 100.0, 100.0]);
     model_group(c, "bike", &plant, &xs, laws, (u, cornering::STEP));
 }
