@@ -576,6 +576,9 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
 
     /// The FLOP input at state `x`. The input-penalty law starts its Newton iteration
     /// from the previous input, and re-linearisation uses it too, hence `&mut self`.
+    /// A step that fails forgets that input (as [`FlopController::reset`] does): an
+    /// input at which the re-linearised system is singular for every state would
+    /// otherwise fail every later step too.
     #[inline]
     pub fn control(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
         if self.input_jacobian_is_zero && matches!(self.law, Law::Plain) {
@@ -633,9 +636,22 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         self.pivoted_costate(x, &self.plant.fused(x))
     }
 
-    /// Every other law and linearisation.
+    /// Every other law and linearisation: the laws that read the last input. A failed
+    /// step resets it to u_T, so that it cannot poison the steps after it.
     #[inline(never)]
     fn control_general(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
+        let step = self.control_from_last_input(x);
+        if step.is_err() {
+            self.last_input = self.u_target;
+        }
+        step
+    }
+
+    /// [`FlopController::control_general`]'s step itself.
+    fn control_from_last_input(
+        &mut self,
+        x: &SVector<f64, N>,
+    ) -> Result<SVector<f64, M>, FlopError> {
         let CostateStep {
             lambda,
             b,

@@ -41,6 +41,17 @@ plant! {
     }
 }
 
+plant! {
+    /// ẋ = −x + x u: h(x) = x, so the re-linearised Φ̃ = −1 + ū, and with Δτ = 1 the
+    /// system Φ̃ + g = ū − 2 is singular at ū = 2 whatever the state.
+    pub Bilinear {
+        state { x }
+        input { u }
+        dynamics { der(x) = -x + x * u; }
+        cost { target { x: 1.0 } Q = diag(1.0); R = diag(1.0); dtau = 1.0; }
+    }
+}
+
 fn linear_cost(q: f64, r: f64, dtau: f64) -> CostSpec<1, 1> {
     CostSpec {
         target: SVector::from([0.0]),
@@ -459,4 +470,31 @@ fn input_limits_clamp_the_input_and_bad_limits_are_typed_errors() {
             Err(FlopError::InvalidInputLimits { index: 0, .. })
         ));
     }
+}
+
+#[test]
+fn a_failed_re_linearised_step_does_not_poison_the_steps_after_it() {
+    let mut flop = FlopController::with_linearisation(
+        Bilinear::default(),
+        Bilinear::default_cost(),
+        InputLinearisation::EveryStep,
+    )
+    .expect("controller");
+    assert_eq!(*flop.target_input(), SVector::from([1.0]));
+    // Every input clamped to 2, the input at which the re-linearised system is singular.
+    flop.set_input_limits(SVector::from([2.0]), SVector::from([2.0]))
+        .expect("limits");
+    let x = SVector::from([0.5]);
+    // Linearised at u_T = 1: Φ̃ + g = −1, a step (1.25, clamped to 2).
+    assert_eq!(flop.control(&x).expect("a step at u_T")[0], 2.0);
+    assert_eq!(*flop.last_input(), SVector::from([2.0]));
+    // Linearised at ū = 2: Φ̃ + g = 0.
+    assert!(
+        matches!(flop.control(&x), Err(FlopError::SingularSystem { .. })),
+        "at ū = 2 the system is singular"
+    );
+    // The failure forgot ū = 2: the next step is linearised at u_T again, and succeeds
+    // (without the reset, every later step would fail the same way).
+    assert_eq!(*flop.last_input(), *flop.target_input());
+    assert_eq!(flop.control(&x).expect("a step after the failure")[0], 2.0);
 }
