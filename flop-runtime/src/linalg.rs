@@ -45,17 +45,7 @@ pub fn all_finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> boo
 /// eliminations of `plant!` size their terms with it.
 #[inline(always)]
 pub fn largest_magnitude<const K: usize>(values: [f64; K]) -> f64 {
-    match values.split_first() {
-        None => 0.0,
-        Some((first, rest)) => rest.iter().fold(first.abs(), |acc, v| {
-            let m = v.abs();
-            if m > acc {
-                m
-            } else {
-                acc
-            }
-        }),
-    }
+    pick_magnitude(values, 0.0, |m, acc| m > acc)
 }
 
 /// The smallest |v| over `values` (+inf for none), by one plain compare per entry,
@@ -63,11 +53,23 @@ pub fn largest_magnitude<const K: usize>(values: [f64; K]) -> f64 {
 /// pivot.
 #[inline(always)]
 pub fn smallest_magnitude<const K: usize>(values: [f64; K]) -> f64 {
+    pick_magnitude(values, f64::INFINITY, |m, acc| m < acc)
+}
+
+/// The |v| of `values` that `prefer(|v|, best so far)` keeps, by a plain compare per
+/// entry from the first (`empty` for none): [`largest_magnitude`] and
+/// [`smallest_magnitude`].
+#[inline(always)]
+fn pick_magnitude<const K: usize>(
+    values: [f64; K],
+    empty: f64,
+    prefer: impl Fn(f64, f64) -> bool,
+) -> f64 {
     match values.split_first() {
-        None => f64::INFINITY,
+        None => empty,
         Some((first, rest)) => rest.iter().fold(first.abs(), |acc, v| {
             let m = v.abs();
-            if m < acc {
+            if prefer(m, acc) {
                 m
             } else {
                 acc

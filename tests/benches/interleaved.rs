@@ -13,6 +13,10 @@ mod reference;
 #[path = "reference/car.rs"]
 mod car_states;
 
+#[path = "reference/fresh_step.rs"]
+mod fresh_step;
+use fresh_step::step_from_target;
+
 /// The car's num-dual transcription from the test suite (`tests/tests/common`); it
 /// names the oracle as `super::oracle`, which is the crate root here.
 #[allow(dead_code)]
@@ -313,14 +317,7 @@ fn car(rounds: usize) {
         ),
         (
             "bike: eq 84 step, re-linearised (cornering)",
-            // Each step from u_T (`reset`): over unrelated states, a step linearised
-            // at the previous state's input would make the pass a recurrence in u.
-            Box::new(|| {
-                over_bike(&mut |x| {
-                    bike_flop.reset();
-                    bike_flop.control(x).map_or(0.0, |u| u[0])
-                })
-            }),
+            Box::new(|| over_bike(&mut |x| step_from_target(&mut bike_flop, x))),
         ),
         (
             "cruise: generated fused evaluation",
@@ -336,14 +333,9 @@ fn car(rounds: usize) {
         ),
         (
             "cruise: eq 110 step (Newton on g(u))",
-            // Newton from u_T at every state (`reset`), not from the previous state's
-            // input; the next row has the warm starts of a trajectory.
-            Box::new(|| {
-                over_cruise(&mut |x| {
-                    cruise_flop.reset();
-                    cruise_flop.control(x).map_or(0.0, |u| u[0])
-                })
-            }),
+            // Newton from u_T at every state; the next row has the warm starts of a
+            // trajectory.
+            Box::new(|| over_cruise(&mut |x| step_from_target(&mut cruise_flop, x))),
         ),
         (
             "cruise: eq 110 step along the scenario",
@@ -439,15 +431,7 @@ fn rigid13(rounds: usize) {
         ),
         (
             "rigid13: eq 84 step, re-linearised",
-            // Each step from u_T (`reset`): linearised at the previous state's input,
-            // the pass would be a recurrence in u, which drifted after ~200 rounds
-            // into inputs whose steps cost 3 × as much.
-            Box::new(|| {
-                over(&mut |x| {
-                    flop.reset();
-                    flop.control(x).map_or(0.0, |u| u[0])
-                })
-            }),
+            Box::new(|| over(&mut |x| step_from_target(&mut flop, x))),
         ),
     ];
     let mut samples = interleave(&mut variants, rounds, STATES);

@@ -10,6 +10,10 @@ mod reference;
 #[path = "reference/car.rs"]
 mod car_states;
 
+#[path = "reference/fresh_step.rs"]
+mod fresh_step;
+use fresh_step::step_from_target;
+
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -132,11 +136,7 @@ fn cruise_group(c: &mut Criterion) {
     let mut eq110 = FlopController::new(plant, cost).expect("controller");
     let laws: Vec<Law<3>> = vec![(
         "control eq110",
-        // Newton from u_T at every state, not from the previous (unrelated) state's input.
-        Box::new(|x| {
-            eq110.reset();
-            eq110.control(x).map_or(0.0, |u| u[0])
-        }),
+        Box::new(|x| step_from_target(&mut eq110, x)),
     )];
     let u = SVector::from([100.0, 100.0]);
     model_group(c, "cruise", &plant, &xs, laws, (u, cruise::STEP));
@@ -151,12 +151,7 @@ fn bike_group(c: &mut Criterion) {
     let laws: Vec<Law<9>> = vec![
         (
             "control eq84 every step",
-            // Linearised at u_T at every state, not at the previous (unrelated) state's
-            // input.
-            Box::new(|x| {
-                flop.reset();
-                flop.control(x).map_or(0.0, |u| u[0])
-            }),
+            Box::new(|x| step_from_target(&mut flop, x)),
         ),
         (
             "control lqr",

@@ -13,6 +13,7 @@
 #![no_std]
 #![no_main]
 
+use flop_runtime::{Plant, SVector};
 use no_std_check::{controller, step};
 
 #[link(name = "c")]
@@ -29,14 +30,9 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     unsafe { abort() }
 }
 
-/// The pendulum's parameters, as the plant's defaults (`no_std_check::Pendulum`).
-const GRAVITY_OVER_LENGTH: f64 = 9.81 / 0.4;
-const DAMPING: f64 = 0.05;
 /// The control and integration period, s, and the run's length in periods (30 s).
 const PERIOD: f64 = 1e-3;
 const STEPS: usize = 30_000;
-/// The controller's target angle, rad (the plant's cost).
-const TARGET: f64 = 0.5;
 
 /// The program's entry, called by the C start-up code with C's `main` signature. Exit
 /// codes: 0 settled at the target; 1 did not settle; 2 the controller could not be
@@ -46,17 +42,20 @@ pub extern "C" fn main(_argc: i32, _argv: *const *const u8) -> i32 {
     let Ok(mut controller) = controller() else {
         return 2;
     };
-    let (mut theta, mut omega) = (0.0f64, 0.0f64);
+    let plant = *controller.plant();
+    let target = controller.cost().target;
+    let mut x = SVector::from([0.0, 0.0]);
     for _ in 0..STEPS {
-        let Ok(torque) = step(&mut controller, theta, omega) else {
+        let Ok(torque) = step(&mut controller, x[0], x[1]) else {
             return 3;
         };
-        // Semi-implicit Euler of the plant's own equations.
-        omega += PERIOD
-            * (-GRAVITY_OVER_LENGTH * libm::sin(theta) - DAMPING * libm::tanh(omega) + torque);
-        theta += PERIOD * omega;
+        // Semi-implicit Euler of the plant's own generated equations, ẋ = φ(x) + h(x) u:
+        // the rate ω first, then the angle with the new ω.
+        let rate = plant.drift(&x) + plant.input_matrix(&x) * SVector::from([torque]);
+        x[1] += PERIOD * rate[1];
+        x[0] += PERIOD * x[1];
     }
-    if libm::fabs(theta - TARGET) < 1e-3 && libm::fabs(omega) < 1e-3 {
+    if libm::fabs(x[0] - target[0]) < 1e-3 && libm::fabs(x[1]) < 1e-3 {
         0
     } else {
         1
