@@ -30,6 +30,7 @@ extern crate self as flop_runtime;
 #[doc = include_str!("../../docs/dsl.md")]
 pub mod dsl {}
 
+pub mod angles;
 pub mod controller;
 pub mod error;
 pub mod input_solve;
@@ -57,7 +58,7 @@ pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
 #[cfg(feature = "std")]
 pub use nmpc::{Nmpc, NmpcReport, NmpcSettings};
-pub use plant::{CostSpec, FusedEval, Pivots, Plant, Shift};
+pub use plant::{CostSpec, FusedEval, Pivots, Plant, PlantParams, Shift};
 #[cfg(feature = "std")]
 pub use sim::{
     simulate, simulate_with, Disturbance, DisturbanceKind, Integrator, Perturbations, SensorNoise,

@@ -46,6 +46,8 @@ pub trait Real: Copy {
     fn atan2(self, x: Self) -> Self;
     /// √(x² + y²).
     fn hypot(self, y: Self) -> Self;
+    /// The largest integer ≤ x.
+    fn floor(self) -> Self;
 }
 
 impl Real for f64 {
@@ -106,6 +108,9 @@ impl Real for f64 {
     fn hypot(self, y: f64) -> f64 {
         ComplexField::hypot(self, y)
     }
+    fn floor(self) -> f64 {
+        ComplexField::floor(self)
+    }
 }
 
 #[cfg(test)]
@@ -131,6 +136,7 @@ mod tests {
             assert!(close(Real::powi(x, 3), x.powi(3)));
             assert!(close(Real::atan2(x, 0.4), x.atan2(0.4)));
             assert!(close(Real::hypot(x, 0.4), x.hypot(0.4)));
+            assert!(close(Real::floor(x), x.floor()));
             if x > 0.0 {
                 assert!(close(Real::ln(x), x.ln()));
                 assert!(close(Real::sqrt(x), x.sqrt()));

@@ -44,6 +44,11 @@ pub trait Plant<const N: usize, const M: usize> {
     const INPUT_NAMES: [&'static str; M];
     /// Whether the plant declares an input penalty g(u) (thesis eq 108-110).
     const HAS_INPUT_PENALTY: bool;
+    /// Which states are angles (`state { theta: angle }` in the DSL): compared with
+    /// their target modulo a turn by the laws, the simulator's running cost, the NMPC
+    /// baseline and the campaigns ([`crate::angles`]). The plant's equations must be
+    /// 2π-periodic in them. The default declares none.
+    const ANGLE_STATES: [bool; N] = [false; N];
 
     /// The cost settings declared in the DSL.
     fn default_cost() -> CostSpec<N, M>;
@@ -198,4 +203,29 @@ impl Pivots {
     pub fn exceed(&self, ratio: f64) -> bool {
         self.smallest > ratio * self.scale
     }
+}
+
+/// A plant whose parameters can be read and changed at run time: every plant `plant!`
+/// generates (its `params { .. }` block becomes [`PlantParams::Params`]). The
+/// controllers use it to change parameters while they run
+/// ([`FlopController::set_params`](crate::FlopController::set_params)), refreshing only
+/// what a changed parameter can reach.
+pub trait PlantParams {
+    /// The parameter struct (`<Name>Params`).
+    type Params: Copy + PartialEq + core::fmt::Debug;
+    /// The parameters' names, in declaration order (actuator rates `<input>_k` last).
+    const PARAM_NAMES: &'static [&'static str];
+    /// Whether the dynamics f(x, u) read parameter `i` (in [`PlantParams::PARAM_NAMES`]
+    /// order). A parameter read only by the penalties g(x) and g(u) changes nothing a
+    /// controller caches: moving an obstacle costs nothing beyond the next step.
+    const PARAM_IN_DYNAMICS: &'static [bool];
+    /// The parameters.
+    fn params(&self) -> &Self::Params;
+    /// The parameters, to change. A controller's own plant is changed through the
+    /// controller instead, which refreshes what it caches.
+    fn params_mut(&mut self) -> &mut Self::Params;
+    /// Parameter `index` (in [`PlantParams::PARAM_NAMES`] order), `None` past the end.
+    fn param(params: &Self::Params, index: usize) -> Option<f64>;
+    /// Parameter `index`, to change; `None` past the end.
+    fn param_mut(params: &mut Self::Params, index: usize) -> Option<&mut f64>;
 }

@@ -458,6 +458,7 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
         Some(t) => format!(" g(x) = `{t}`."),
         None => " g(x) = 0: the plant declares no `penalty`.".into(),
     };
+    let params_impl = params_impl(model);
     let input_penalty_doc = match &model.cost.input_penalty_text {
         Some(t) => format!(" g(u) = `{t}`."),
         None => " g(u) = 0: the plant declares no `input_penalty`.".into(),
@@ -601,6 +602,52 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
             #[inline]
             fn solve_weighted_system(&self, system: &::flop_runtime::SMatrix<f64, #n, #n>, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
                 #weighted_solve
+            }
+        }
+
+        #params_impl
+    }
+}
+
+/// The `PlantParams` impl: the parameters by name and index, and which of them the
+/// dynamics read (a controller refreshes what it caches only when one of those changes).
+fn params_impl(model: &Model) -> TokenStream {
+    let name = &model.name;
+    let params_name = format_ident!("{}Params", name);
+    let in_dynamics = model
+        .f
+        .iter()
+        .fold(0u128, |acc, &id| acc | model.graph.deps(id).params);
+    let names = model.params.iter().map(|(n, _)| n.to_string());
+    let reads = (0..model.params.len()).map(|i| in_dynamics & (1u128 << i) != 0);
+    let fields: Vec<&Ident> = model.params.iter().map(|(n, _)| n).collect();
+    let index: Vec<Literal> = (0..fields.len()).map(Literal::usize_unsuffixed).collect();
+    quote! {
+        #[automatically_derived]
+        #[allow(unused_variables, clippy::all)]
+        impl ::flop_runtime::PlantParams for #name {
+            type Params = #params_name;
+            const PARAM_NAMES: &'static [&'static str] = &[#(#names),*];
+            const PARAM_IN_DYNAMICS: &'static [bool] = &[#(#reads),*];
+            #[inline]
+            fn params(&self) -> &Self::Params {
+                &self.params
+            }
+            #[inline]
+            fn params_mut(&mut self) -> &mut Self::Params {
+                &mut self.params
+            }
+            fn param(params: &Self::Params, index: usize) -> ::core::option::Option<f64> {
+                match index {
+                    #(#index => ::core::option::Option::Some(params.#fields),)*
+                    _ => ::core::option::Option::None,
+                }
+            }
+            fn param_mut(params: &mut Self::Params, index: usize) -> ::core::option::Option<&mut f64> {
+                match index {
+                    #(#index => ::core::option::Option::Some(&mut params.#fields),)*
+                    _ => ::core::option::Option::None,
+                }
             }
         }
     }
