@@ -5,8 +5,8 @@ use thiserror::Error;
 /// Why a FLOP controller cannot be built or cannot compute an input.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum FlopError {
-    /// Δτ must be a finite number > 0 (G = −I/Δτ).
-    #[error("invalid tuning: dtau must be finite and > 0, got {0}")]
+    /// Δτ must be a finite number > 0 whose 1/Δτ is finite too (G = −I/Δτ).
+    #[error("invalid tuning: dtau must be finite and > 0, with a finite 1/dtau (above about 5.6e-309), got {0:e}")]
     InvalidDtau(f64),
     /// A weight matrix is not symmetric.
     #[error("invalid tuning: {matrix} must be symmetric (largest asymmetry {asymmetry:e})")]
@@ -72,6 +72,35 @@ pub enum FlopError {
         lower: f64,
         /// Its upper limit.
         upper: f64,
+    },
+    /// An entry of the plant's model (φ, its Jacobian, h or γ) is NaN or infinite at
+    /// this state: a 0/0 at a kink of a function, or an overflow.
+    #[error("{quantity} is not finite at this state: its entry [{row}, {column}] is {value} (a 0/0 at a kink of a function, or an overflow; `docs/dsl.md` lists the kinks and the values the derivatives take there)")]
+    NonFiniteModel {
+        /// Which quantity: "the Jacobian ∂f/∂x", "the input matrix h(x)", "the
+        /// penalty gradient ∂g/∂x" or "the drift φ(x)".
+        quantity: &'static str,
+        /// The entry's row: the state whose rate it is (`g` for the penalty).
+        row: &'static str,
+        /// The entry's column: the state (or input) it is a derivative by; empty for
+        /// a vector.
+        column: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A parameter given at run time is NaN or infinite.
+    #[error("parameter `{name}` must be finite, got {value}")]
+    NonFiniteParameter {
+        /// Its name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// Matrices of mismatched or empty shapes were given to a solver.
+    #[error("invalid shapes: {what}")]
+    InvalidShape {
+        /// What does not fit.
+        what: &'static str,
     },
     /// Φ(x)ᵀ + G is singular (or numerically so) at this state.
     #[error("the system matrix Φ(x)ᵀ + G is singular at this state (pivot ratio {pivot_ratio:e}); change dtau or G")]

@@ -32,6 +32,7 @@ pub mod dsl {}
 
 pub mod angles;
 pub mod controller;
+pub mod equilibrium;
 pub mod error;
 pub mod input_solve;
 pub mod linalg;
@@ -39,11 +40,14 @@ pub mod lqr;
 pub mod math;
 #[cfg(feature = "std")]
 pub mod nmpc;
+pub mod phases;
 pub mod plant;
+pub mod reference;
 #[cfg(feature = "std")]
 pub mod riccati;
 #[cfg(feature = "std")]
 pub mod sim;
+pub mod supervised;
 #[cfg(feature = "std")]
 pub mod tuning;
 pub mod validate;
@@ -53,15 +57,18 @@ pub use error::FlopError;
 pub use flop_macros::plant;
 pub use lqr::LinearFeedback;
 #[cfg(feature = "std")]
-pub use lqr::{lqr_design, LqrDesign};
+pub use lqr::{lqr_design, Lqr, LqrDesign};
 pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
 #[cfg(feature = "std")]
-pub use nmpc::{Nmpc, NmpcReport, NmpcSettings};
+pub use nmpc::{Nmpc, NmpcError, NmpcReport, NmpcSettings};
+pub use phases::{Phase, PhaseError, Schedule, Switch};
 pub use plant::{CostSpec, FusedEval, Pivots, Plant, PlantParams, Shift};
+pub use reference::{CubicBezier, Reference, Tracking, Waypoints};
 #[cfg(feature = "std")]
 pub use sim::{
-    simulate, simulate_with, Disturbance, DisturbanceKind, Integrator, Perturbations, SensorNoise,
-    SimConfig, SimError, Trajectory,
+    simulate, simulate_into, simulate_with, Disturbance, DisturbanceKind, Integrator,
+    Perturbations, Recorder, Sample, SensorNoise, SimConfig, SimError, SimFailure, Trajectory,
 };
+pub use supervised::Supervised;
 pub use validate::check_cost;

@@ -7,11 +7,12 @@
 //! `std` or an allocator:
 //! - the hot-path solve (Gaussian elimination with partial pivoting, unrolled by the
 //!   compiler for each N) and Cholesky;
-//! - the set-up work, done once per controller: the inverse of R, the eigenvalues that
-//!   check Q ⪰ 0 (cyclic Jacobi), a least-squares u_T.
+//! - the set-up work, done when a controller is built or changed: the inverse of R,
+//!   the eigenvalues that check Q ⪰ 0 (cyclic Jacobi), and the minimum-norm least
+//!   squares of u_T = −B⁺(φ(x_T) + C) by a one-sided Jacobi SVD, so that a controller
+//!   can re-target while it runs without allocating.
 //!
-//! With `std`, the SVD pseudo-inverse goes through nalgebra's dynamically sized
-//! matrices, whose decompositions carry no such bounds.
+//! The tests check them against nalgebra's dynamically sized decompositions.
 
 #[allow(unused_imports)]
 use crate::math::Real as _;
@@ -179,7 +180,15 @@ pub fn spd_inverse<const K: usize>(m: &SMatrix<f64, K, K>) -> Option<SMatrix<f64
 /// (see the module doc), and this one also runs without an allocator. Set-up work only:
 /// at most 64 sweeps, each O(K³).
 pub fn symmetric_eigenvalues<const K: usize>(m: &SMatrix<f64, K, K>) -> SVector<f64, K> {
-    let mut a = (m + m.transpose()) * 0.5;
+    // Scaled to entries of at most 1, so that the sums of squares below cannot
+    // overflow (entries past ~1e154 would make `size` infinite and stop the sweeps
+    // before the first); the eigenvalues scale back exactly (a power of two).
+    let largest = m.amax();
+    if !(largest > 0.0) || !largest.is_finite() {
+        return m.diagonal();
+    }
+    let unit = power_of_two_at_least(largest);
+    let mut a = (m + m.transpose()) * (0.5 / unit);
     let size: f64 = a.iter().map(|v| v * v).sum();
     for _ in 0..64 {
         let mut off = 0.0;
@@ -214,7 +223,19 @@ pub fn symmetric_eigenvalues<const K: usize>(m: &SMatrix<f64, K, K>) -> SVector<
             }
         }
     }
-    a.diagonal()
+    a.diagonal() * unit
+}
+
+/// The smallest power of two ≥ `v` (for finite v > 0): dividing by it is exact.
+fn power_of_two_at_least(v: f64) -> f64 {
+    let mut p = 1.0f64;
+    while p < v {
+        p *= 2.0;
+    }
+    while p / 2.0 >= v {
+        p /= 2.0;
+    }
+    p
 }
 
 /// The smallest eigenvalue of a symmetric matrix ([`symmetric_eigenvalues`]).
@@ -224,49 +245,99 @@ pub fn min_symmetric_eigenvalue<const K: usize>(m: &SMatrix<f64, K, K>) -> f64 {
         .fold(f64::INFINITY, |a, &v| a.min(v))
 }
 
-/// A least-squares solution of `b · u ≈ rhs` on the stack, by the normal equations
-/// (BᵀB + εI) u = Bᵀ rhs with ε = 1e-13 · trace(BᵀB) / C, which keeps a rank-deficient B
-/// solvable (it then tends to the minimum-norm solution). What `target_input` uses
-/// without `std`; with `std` it uses the SVD of [`pseudo_inverse`].
-pub fn least_squares<const R: usize, const C: usize>(
+/// The minimum-norm least-squares solution u = B⁺ rhs of `b · u ≈ rhs`, on the stack,
+/// by a one-sided Jacobi SVD (Hestenes): singular values at or below
+/// `rel_tol · σ_max` count as zero, so a rank-deficient B gets the minimum-norm
+/// solution. `None` when an entry of `b` or `rhs` is not finite.
+///
+/// Written here rather than taken from nalgebra for the reason of the module doc (its
+/// SVD on `SMatrix` needs `typenum` bounds); it also allocates nothing, so the
+/// controllers can re-target while they run, with or without `std`. The matrix is
+/// scaled by its largest entry first, so no product overflows.
+pub fn min_norm_solve<const R: usize, const C: usize>(
     b: &SMatrix<f64, R, C>,
     rhs: &SVector<f64, R>,
-) -> Option<SVector<f64, C>> {
-    let normal = b.transpose() * b;
-    let epsilon = (1e-13 * normal.trace() / C.max(1) as f64).max(f64::MIN_POSITIVE);
-    let regularised = normal + SMatrix::<f64, C, C>::identity() * epsilon;
-    cholesky_solve(&regularised, &(b.transpose() * rhs))
-}
-
-#[cfg(feature = "std")]
-fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> nalgebra::DMatrix<f64> {
-    nalgebra::DMatrix::from_fn(R, C, |i, j| m[(i, j)])
-}
-
-#[cfg(feature = "std")]
-fn fixed<const R: usize, const C: usize>(m: &nalgebra::DMatrix<f64>) -> SMatrix<f64, R, C> {
-    SMatrix::from_fn(|i, j| m[(i, j)])
-}
-
-/// The Moore–Penrose pseudo-inverse by SVD, with singular values below
-/// `rel_tol · σ_max` treated as zero.
-#[cfg(feature = "std")]
-pub fn pseudo_inverse<const R: usize, const C: usize>(
-    m: &SMatrix<f64, R, C>,
     rel_tol: f64,
-) -> Option<SMatrix<f64, C, R>> {
-    let d = dynamic(m);
-    let svd = d.svd(true, true);
-    let max = svd.singular_values.iter().fold(0.0f64, |a, &v| a.max(v));
-    let p = svd
-        .pseudo_inverse(rel_tol * max.max(f64::MIN_POSITIVE))
-        .ok()?;
-    Some(fixed(&p))
+) -> Option<SVector<f64, C>> {
+    if !(all_finite(b) && all_finite(rhs)) {
+        return None;
+    }
+    let scale = b.amax();
+    if scale == 0.0 {
+        return Some(SVector::zeros());
+    }
+    let mut a = b / scale;
+    let mut v = SMatrix::<f64, C, C>::identity();
+    // Each sweep rotates every pair of columns of A (and of V) to orthogonality; the
+    // method converges quadratically, in a handful of sweeps for these sizes.
+    for _ in 0..64 {
+        let mut rotated = false;
+        for p in 0..C {
+            for q in p + 1..C {
+                let alpha = a.column(p).norm_squared();
+                let beta = a.column(q).norm_squared();
+                let gamma = a.column(p).dot(&a.column(q));
+                if gamma == 0.0 || gamma.abs() <= 1e-15 * (alpha * beta).sqrt() {
+                    continue;
+                }
+                rotated = true;
+                // The rotation that makes columns p and q orthogonal: t, the smaller root
+                // of t² + 2ζt − 1 = 0 (Golub & Van Loan, §8.6.3).
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for k in 0..R {
+                    let (ap, aq) = (a[(k, p)], a[(k, q)]);
+                    a[(k, p)] = c * ap - s * aq;
+                    a[(k, q)] = s * ap + c * aq;
+                }
+                for k in 0..C {
+                    let (vp, vq) = (v[(k, p)], v[(k, q)]);
+                    v[(k, p)] = c * vp - s * vq;
+                    v[(k, q)] = s * vp + c * vq;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    // A V = U Σ: column j of A is σ_j u_j, so (u_jᵀ rhs)/σ_j = (a_jᵀ rhs)/σ_j².
+    let sigma_max = (0..C).fold(0.0f64, |m, j| m.max(a.column(j).norm()));
+    let mut u = SVector::<f64, C>::zeros();
+    for j in 0..C {
+        let sigma = a.column(j).norm();
+        if sigma > rel_tol * sigma_max {
+            u += v.column(j) * (a.column(j).dot(rhs) / (sigma * sigma));
+        }
+    }
+    let u = u / scale;
+    all_finite(&u).then_some(u)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// nalgebra's dynamically sized matrices, whose decompositions need no `typenum`
+    /// bounds: the oracle of the solves written here.
+    fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> nalgebra::DMatrix<f64> {
+        nalgebra::DMatrix::from_fn(R, C, |i, j| m[(i, j)])
+    }
+
+    /// The Moore–Penrose pseudo-inverse by nalgebra's SVD.
+    fn pseudo_inverse<const R: usize, const C: usize>(
+        m: &SMatrix<f64, R, C>,
+        rel_tol: f64,
+    ) -> Option<SMatrix<f64, C, R>> {
+        let svd = dynamic(m).svd(true, true);
+        let max = svd.singular_values.iter().fold(0.0f64, |a, &v| a.max(v));
+        let p = svd
+            .pseudo_inverse(rel_tol * max.max(f64::MIN_POSITIVE))
+            .ok()?;
+        Some(SMatrix::from_fn(|i, j| p[(i, j)]))
+    }
 
     #[test]
     fn magnitudes_agree_with_folds_of_max_and_min_and_fail_pivot_tests_on_a_first_nan() {
@@ -370,18 +441,83 @@ mod tests {
     }
 
     #[test]
-    fn least_squares_matches_the_pseudo_inverse() {
-        let b = SMatrix::<f64, 4, 2>::new(1.0, 0.5, 0.0, 2.0, -1.0, 0.3, 0.2, 0.0);
-        let rhs = SVector::<f64, 4>::new(0.3, -1.0, 2.0, 0.7);
-        let ours = least_squares(&b, &rhs).unwrap();
-        let svd = pseudo_inverse(&b, 1e-12).unwrap() * rhs;
-        assert!((ours - svd).amax() < 1e-12, "{ours} against {svd}");
-        // A rank-deficient B (two equal columns): the regularised solution splits evenly.
-        let d = SMatrix::<f64, 2, 2>::new(1.0, 1.0, 2.0, 2.0);
-        let u = least_squares(&d, &SVector::<f64, 2>::new(1.0, 2.0)).unwrap();
+    fn the_minimum_norm_solve_matches_the_pseudo_inverse() {
+        let mut seed = 99u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for trial in 0..300 {
+            let mut b = SMatrix::<f64, 5, 3>::from_fn(|_, _| next());
+            let deficient = trial % 3 == 1;
+            // Rank 2: the third column is a combination of the others, so B n = 0.
+            let null = SVector::<f64, 3>::new(0.7, -1.3, -1.0);
+            if deficient {
+                let c = b.column(0) * 0.7 - b.column(1) * 1.3;
+                b.set_column(2, &c);
+            }
+            // No overflow at 1e200: the solve scales (the checks are made unscaled).
+            let size = if trial % 3 == 2 { 1e200 } else { 1.0 };
+            let rhs = SVector::<f64, 5>::from_fn(|_, _| next());
+            let ours = min_norm_solve(&(b * size), &rhs, 1e-12).unwrap() * size;
+            // A least-squares solution: the normal equations Bᵀ(B u − rhs) = 0 hold.
+            let normal = (b.transpose() * (b * ours - rhs)).amax();
+            assert!(normal < 1e-13, "trial {trial}: normal equations {normal}");
+            // The minimum-norm one: no component along B's null space.
+            if deficient {
+                let along = ours.dot(&null) / null.norm();
+                assert!(
+                    along.abs() < 1e-13,
+                    "trial {trial}: {along} along the null space"
+                );
+            }
+            // And nalgebra's pseudo-inverse agrees where B has full rank, to what its SVD
+            // reaches (it meets the normal equations only to about 1e-9 on some of these;
+            // at rank 2 its third singular value is left at rounding size, above the
+            // tolerance, and its "solution" fails both checks above).
+            if deficient {
+                continue;
+            }
+            let theirs = pseudo_inverse(&b, 1e-12).unwrap() * rhs;
+            assert!(
+                (ours - theirs).amax() < 1e-6 * theirs.amax(),
+                "trial {trial}: {ours} against {theirs}"
+            );
+        }
+        // More inputs than states, a zero matrix, and non-finite data.
+        let wide = SMatrix::<f64, 2, 3>::new(1.0, 0.0, 1.0, 0.0, 2.0, 0.0);
+        let rhs = SVector::<f64, 2>::new(2.0, 4.0);
+        let u = min_norm_solve(&wide, &rhs, 1e-12).unwrap();
         assert!(
-            (u[0] - 0.5).abs() < 1e-9 && (u[1] - 0.5).abs() < 1e-9,
-            "{u}"
+            (wide * u - rhs).amax() < 1e-14 && (u - SVector::from([1.0, 2.0, 1.0])).amax() < 1e-14
+        );
+        assert_eq!(
+            min_norm_solve(&SMatrix::<f64, 2, 2>::zeros(), &rhs, 1e-12),
+            Some(SVector::zeros())
+        );
+        let mut bad = wide;
+        bad[(0, 1)] = f64::NAN;
+        assert!(min_norm_solve(&bad, &rhs, 1e-12).is_none());
+        assert!(min_norm_solve(&wide, &SVector::from([f64::INFINITY, 0.0]), 1e-12).is_none());
+    }
+
+    #[test]
+    fn eigenvalues_of_huge_matrices_tell_an_indefinite_one() {
+        // Past ~1e154 the squares overflowed and the sweeps stopped at once, so the
+        // diagonal (1e160, 1e160) passed for the eigenvalues of an indefinite matrix.
+        let m = SMatrix::<f64, 2, 2>::new(1e160, 2e160, 2e160, 1e160);
+        let ev = symmetric_eigenvalues(&m);
+        let (lo, hi) = (ev.min(), ev.max());
+        assert!(
+            (lo + 1e160).abs() < 1e146 && (hi - 3e160).abs() < 1e146,
+            "{ev}"
+        );
+        assert!(min_symmetric_eigenvalue(&m) < 0.0);
+        assert_eq!(
+            symmetric_eigenvalues(&SMatrix::<f64, 2, 2>::zeros()),
+            SVector::<f64, 2>::zeros()
         );
     }
 

@@ -1,10 +1,10 @@
 //! LQR baselines: the scalar closed form, the linearisation of a generated plant at its
 //! target, LQR from the Riccati solver, a linear state feedback controller, and the G
-//! that makes FLOP exactly LQR near the target.
+//! that makes FLOP exactly LQR near the target ([`FlopController::lqr_matched`]).
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::controller::Controller;
+use crate::controller::{Controller, FlopController};
 use crate::error::FlopError;
 use crate::linalg;
 #[allow(unused_imports)]
@@ -30,36 +30,13 @@ pub struct Linearisation<const N: usize, const M: usize> {
     pub u_target: SVector<f64, M>,
 }
 
-/// u_T = −B⁺ (φ(x_T) + C) with B = h(x_T), or an error if no input holds the target.
-pub fn target_input<P: Plant<N, M>, const N: usize, const M: usize>(
-    plant: &P,
-    x_target: &SVector<f64, N>,
-) -> Result<(SVector<f64, M>, SMatrix<f64, N, M>), FlopError> {
-    let b = plant.input_matrix(x_target);
-    let drift = plant.drift(x_target) + plant.offset();
-    if !b.iter().chain(drift.iter()).all(|v| v.is_finite()) {
-        return Err(FlopError::NonFiniteTarget);
-    }
-    // The SVD-based pseudo-inverse handles a rank-deficient B (without std: regularised
-    // normal equations on the stack); the residual says whether the target is an
-    // equilibrium at all.
-    #[cfg(feature = "std")]
-    let u_target = -(linalg::pseudo_inverse(&b, 1e-12).ok_or(FlopError::NonFiniteTarget)? * drift);
-    #[cfg(not(feature = "std"))]
-    let u_target = -linalg::least_squares(&b, &drift).ok_or(FlopError::NonFiniteTarget)?;
-    let residual = (drift + b * u_target).norm();
-    if residual > 1e-9 * (1.0 + drift.norm()) {
-        return Err(FlopError::TargetNotEquilibrium { residual });
-    }
-    Ok((u_target, b))
-}
-
 /// Linearises a generated plant at `x_target` from its generated Jacobians.
 pub fn linearise<P: Plant<N, M>, const N: usize, const M: usize>(
     plant: &P,
     x_target: &SVector<f64, N>,
 ) -> Result<Linearisation<N, M>, FlopError> {
-    let (u_target, b) = target_input(plant, x_target)?;
+    let held = crate::equilibrium::target_input(plant, x_target)?;
+    let (u_target, b) = (held.input, held.b);
     let a = plant.drift_jacobian(x_target) + plant.input_jacobian(x_target, &u_target);
     if !a.iter().all(|v| v.is_finite()) {
         return Err(FlopError::NonFiniteTarget);
@@ -70,6 +47,66 @@ pub fn linearise<P: Plant<N, M>, const N: usize, const M: usize>(
         x_target: *x_target,
         u_target,
     })
+}
+
+/// An LQR gain for ẋ = A x + B u with cost ∫ xᵀQx + uᵀRu dt, and the Riccati solution
+/// it comes from.
+#[cfg(feature = "std")]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lqr<const N: usize, const M: usize> {
+    /// K = R⁻¹BᵀP: u = −K x.
+    pub k: SMatrix<f64, M, N>,
+    /// P, the stabilising solution of AᵀP + PA − PBR⁻¹BᵀP + Q = 0.
+    pub p: SMatrix<f64, N, N>,
+    /// ‖AᵀP + PA − PBR⁻¹BᵀP + Q‖_F over the size of its terms (at most 1e-9).
+    pub relative_residual: f64,
+}
+
+/// LQR on nalgebra's fixed-size matrices: the stabilising solution P of the continuous
+/// algebraic Riccati equation AᵀP + PA − PBR⁻¹BᵀP + Q = 0 (Q ⪰ 0, R ≻ 0, both
+/// symmetric) and the gain K = R⁻¹BᵀP, from faer's eigendecomposition of the
+/// Hamiltonian refined by Newton–Kleinman ([`crate::riccati`]). Typed errors for
+/// non-finite data, an R that is not positive definite, and a system with no
+/// stabilising solution.
+///
+/// # Example
+/// ```
+/// use flop_runtime::lqr::lqr;
+/// use flop_runtime::SMatrix;
+///
+/// // The double integrator ẍ = u with Q = I, R = 1: K = [1, √3].
+/// let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, 0.0);
+/// let b = SMatrix::<f64, 2, 1>::new(0.0, 1.0);
+/// let design = lqr(&a, &b, &SMatrix::identity(), &SMatrix::identity()).unwrap();
+/// assert!((design.k[(0, 0)] - 1.0).abs() < 1e-12);
+/// assert!((design.k[(0, 1)] - 3f64.sqrt()).abs() < 1e-12);
+/// ```
+#[cfg(feature = "std")]
+pub fn lqr<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+) -> Result<Lqr<N, M>, FlopError> {
+    use riccati::{from_faer, to_faer};
+    let sol = riccati::care(&to_faer(a), &to_faer(b), &to_faer(q), &to_faer(r))?;
+    Ok(Lqr {
+        k: from_faer(&sol.k),
+        p: from_faer(&sol.p),
+        relative_residual: sol.relative_residual,
+    })
+}
+
+/// The stabilising solution P of the CARE AᵀP + PA − PBR⁻¹BᵀP + Q = 0 on nalgebra's
+/// fixed-size matrices: [`lqr`]'s P.
+#[cfg(feature = "std")]
+pub fn care<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+) -> Result<SMatrix<f64, N, N>, FlopError> {
+    lqr(a, b, q, r).map(|design| design.p)
 }
 
 /// An LQR design at the target of a plant: the controller, and the Riccati solution P.
@@ -94,7 +131,11 @@ pub fn lqr_design<P: Plant<N, M>, const N: usize, const M: usize>(
 ) -> Result<LqrDesign<N, M>, FlopError> {
     check_cost(cost)?;
     let lin = linearise(plant, &cost.target)?;
-    let (p, k, relative_residual) = riccati::lqr(&lin.a, &lin.b, &cost.q, &cost.r)?;
+    let Lqr {
+        k,
+        p,
+        relative_residual,
+    } = lqr(&lin.a, &lin.b, &cost.q, &cost.r)?;
     Ok(LqrDesign {
         controller: LinearFeedback {
             gain: k,
@@ -140,8 +181,21 @@ pub fn scalar_lqr_gain(a: f64, b: f64, q: f64, r: f64) -> Result<f64, FlopError>
             what: "the linearisation (a, b ≠ 0)",
         });
     }
-    let s = (a * a + b * b * q / r).sqrt();
-    Ok((a + s) / b)
+    // s = √(a² + b²q/r) by hypot, which does not overflow where a² would; for a ≤ 0
+    // the root's numerator a + s cancels, so it is formed as b q / (r (s − a)) instead
+    // (the same value: (a + s)(s − a) = b²q/r).
+    let s = a.hypot(b.abs() * (q / r).sqrt());
+    let k = if a > 0.0 {
+        (a + s) / b
+    } else {
+        b * q / (r * (s - a))
+    };
+    if !k.is_finite() {
+        return Err(FlopError::NotStabilisable {
+            reason: "the scalar LQR gain overflows an f64 (b is too small against a, q and r)",
+        });
+    }
+    Ok(k)
 }
 
 /// u = u_T − K (x − x_T): LQR (or any linear law) about a target.
@@ -156,10 +210,25 @@ pub struct LinearFeedback<const N: usize, const M: usize> {
 }
 
 impl<const N: usize, const M: usize> Controller<N, M> for LinearFeedback<N, M> {
+    type Error = FlopError;
+
     fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
         if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(FlopError::NonFiniteState { index, value });
         }
         Ok(self.u_target - self.gain * (x - self.x_target))
+    }
+}
+
+impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
+    /// A controller whose G = −(Q P⁻¹ + Aᵀ) makes it exactly LQR on the linearisation at
+    /// the target (P the Riccati solution), while g(x) still acts away from it.
+    #[cfg(feature = "std")]
+    pub fn lqr_matched(plant: P, cost: CostSpec<N, M>) -> Result<Self, FlopError> {
+        let design = lqr_design(&plant, &cost)?;
+        let g = lqr_matched_g(&design.linearisation.a, &cost.q, &design.p)?;
+        let mut flop = Self::new(plant, cost)?;
+        flop.set_g(g)?;
+        Ok(flop)
     }
 }

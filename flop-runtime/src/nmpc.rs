@@ -28,7 +28,6 @@
 //! the optimiser's own overhead (`docs/performance.md`).
 
 use std::cell::{Cell, RefCell};
-use std::f64::consts::PI;
 
 use argmin::core::{
     CostFunction, Error as ArgminError, Executor, Gradient, TerminationReason, TerminationStatus,
@@ -67,11 +66,6 @@ pub struct NmpcSettings<const N: usize, const M: usize> {
     pub gradient_tolerance: f64,
     /// L-BFGS memory (≥ 1).
     pub memory: usize,
-    /// The states that are angles the plant's dynamics are 2π-periodic in: the
-    /// prediction keeps them in [−π, π), so that the cost sees them as a measurement
-    /// modulo a turn does. A swing-up needs it: with θ's cost θ² unwrapped, a
-    /// prediction through the bottom is costed as winding away from the top.
-    pub wrapped: [bool; N],
 }
 
 impl<const N: usize, const M: usize> NmpcSettings<N, M> {
@@ -88,7 +82,6 @@ impl<const N: usize, const M: usize> NmpcSettings<N, M> {
             max_iterations: 50,
             gradient_tolerance: 1e-6,
             memory: 7,
-            wrapped: [false; N],
         }
     }
 
@@ -182,7 +175,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Nmpc<P, N, M> {
     ) -> Result<Self, FlopError> {
         crate::validate::check_cost(&cost)?;
         settings.check()?;
-        let (u_target, _) = crate::lqr::target_input(&plant, &cost.target)?;
+        let u_target = crate::equilibrium::target_input(&plant, &cost.target)?.input;
         let mut nmpc = Self {
             plant,
             cost,
@@ -276,9 +269,9 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Nmpc<P, N, M> {
 
     /// The NMPC input at `x`: minimises J over the plan, warm-started from the last one
     /// shifted by one interval, and returns the plan's first input.
-    pub fn control(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
+    pub fn control(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, NmpcError> {
         if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(FlopError::NonFiniteState { index, value });
+            return Err(NmpcError::NonFiniteState { index, value });
         }
         // The warm start: what the last call planned for the intervals after its first.
         if self.report.is_some() && self.plan.len() > M {
@@ -338,13 +331,32 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Nmpc<P, N, M> {
         if u.iter().all(|v| v.is_finite()) {
             Ok(u)
         } else {
-            Err(FlopError::NonFiniteOutput)
+            Err(NmpcError::NonFiniteInput)
         }
     }
 }
 
+/// Why an [`Nmpc`] step gave no input.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum NmpcError {
+    /// A state component is NaN or infinite.
+    #[error("state component {index} is not finite ({value})")]
+    NonFiniteState {
+        /// Which component.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Every plan the minimiser tried, the previous one included, gave a non-finite
+    /// first input.
+    #[error("the NMPC's plan gave a non-finite input")]
+    NonFiniteInput,
+}
+
 impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for Nmpc<P, N, M> {
-    fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
+    type Error = NmpcError;
+
+    fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, NmpcError> {
         Nmpc::control(self, x)
     }
 }
@@ -402,14 +414,13 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Shooting<'_, P, N, M> {
         0.5 * e.dot(&(self.settings.terminal * e))
     }
 
-    /// x with its angle states wrapped into [−π, π).
-    fn wrap(&self, mut x: SVector<f64, N>) -> SVector<f64, N> {
-        for (i, v) in x.iter_mut().enumerate() {
-            if self.settings.wrapped[i] {
-                *v = (*v + PI).rem_euclid(2.0 * PI) - PI;
-            }
-        }
-        x
+    /// x with its angle states ([`Plant::ANGLE_STATES`]) within half a turn of the
+    /// target, as the controllers measure them: the prediction keeps them there, so
+    /// that the cost sees them as a measurement modulo a turn does. A swing-up needs
+    /// it: with θ's cost θ² unwrapped, a prediction through the bottom is costed as
+    /// winding away from the top.
+    fn wrap(&self, x: SVector<f64, N>) -> SVector<f64, N> {
+        crate::angles::near_target(&x, &self.cost.target, &P::ANGLE_STATES)
     }
 
     /// J(v), by one prediction.

@@ -95,6 +95,20 @@ pub fn care(
 ) -> Result<CareSolution, FlopError> {
     let n = a.nrows();
     let m = b.ncols();
+    let shapes_fit = a.ncols() == n
+        && b.nrows() == n
+        && (q.nrows(), q.ncols()) == (n, n)
+        && (r.nrows(), r.ncols()) == (m, m);
+    if !shapes_fit {
+        return Err(FlopError::InvalidShape {
+            what: "the Riccati data must be A n × n, B n × m, Q n × n and R m × m",
+        });
+    }
+    if m == 0 {
+        return Err(FlopError::InvalidShape {
+            what: "the Riccati data need at least one input (B with m ≥ 1 columns)",
+        });
+    }
     if !(all_finite(a) && all_finite(b) && all_finite(q) && all_finite(r)) {
         return Err(FlopError::NonFiniteSetting {
             what: "the Riccati data (A, B, Q, R)",
@@ -104,6 +118,14 @@ pub fn care(
         .llt(faer::Side::Lower)
         .map_err(|_| FlopError::NotPositiveDefinite)?
         .inverse();
+    if n == 0 {
+        // No state: P and K are empty, and the equation holds trivially.
+        return Ok(CareSolution {
+            p: Mat::zeros(0, 0),
+            k: Mat::zeros(m, 0),
+            relative_residual: 0.0,
+        });
+    }
     let s = b * &r_inv * b.transpose();
 
     // The Hamiltonian and its stable eigenvectors.
@@ -201,17 +223,6 @@ pub fn from_faer<const R: usize, const C: usize>(m: &Mat<f64>) -> SMatrix<f64, R
     SMatrix::from_fn(|i, j| m[(i, j)])
 }
 
-/// LQR for fixed sizes: P and K = R⁻¹BᵀP of the CARE, with its relative residual.
-pub fn lqr<const N: usize, const M: usize>(
-    a: &SMatrix<f64, N, N>,
-    b: &SMatrix<f64, N, M>,
-    q: &SMatrix<f64, N, N>,
-    r: &SMatrix<f64, M, M>,
-) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, M, N>, f64), FlopError> {
-    let sol = care(&to_faer(a), &to_faer(b), &to_faer(q), &to_faer(r))?;
-    Ok((from_faer(&sol.p), from_faer(&sol.k), sol.relative_residual))
-}
-
 /// The rank of the controllability matrix [B, AB, …, A^(n−1)B] (thesis eq 151), by SVD:
 /// singular values above `rel_tol · σ_max` count (1e-10 is a sensible tolerance for
 /// data known to about 1e-12; the columns are scaled to unit norm first so that powers
@@ -225,6 +236,14 @@ pub fn controllability_rank<const N: usize, const M: usize>(
         return Err(FlopError::NonFiniteSetting {
             what: "the controllability data (A, B)",
         });
+    }
+    if !(rel_tol.is_finite() && rel_tol >= 0.0) {
+        return Err(FlopError::NonFiniteSetting {
+            what: "the rank tolerance (it must be finite and ≥ 0)",
+        });
+    }
+    if N == 0 {
+        return Ok(0);
     }
     let mut blocks = Vec::with_capacity(N * M);
     let mut power = *b;

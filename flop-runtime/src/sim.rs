@@ -3,6 +3,11 @@
 //! optionally a first-order actuator lag per input, disturbances on chosen states and
 //! seeded sensor noise ([`Perturbations`]). A plant whose parameters differ from the
 //! controller's is simply a different `plant` argument: the controller keeps its own.
+//!
+//! Every sample goes to a [`Recorder`]: a [`Trajectory`] keeps them all (bounded by
+//! [`SimConfig::max_samples`], checked before anything is allocated), a closure can
+//! stream them, so a long run is possible on purpose ([`simulate_into`]). A run that
+//! fails returns the samples up to the failure with the error ([`SimFailure`]).
 
 use std::io::Write;
 use std::sync::Arc;
@@ -28,6 +33,10 @@ pub enum Integrator {
     Rk4,
 }
 
+/// The largest number of integrator steps of one run: time is k · step in f64, exact
+/// for integers up to 2⁵³.
+const MAX_STEPS: f64 = 9_007_199_254_740_992.0;
+
 /// Settings of a closed-loop run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimConfig<const M: usize> {
@@ -44,7 +53,16 @@ pub struct SimConfig<const M: usize> {
     pub u_min: SVector<f64, M>,
     /// Upper input limits; `+inf` for none.
     pub u_max: SVector<f64, M>,
+    /// The most samples a [`Trajectory`] may be asked to hold (one per integrator step,
+    /// and one at the end): a run that would record more is refused with
+    /// [`SimError::TooManySamples`] before anything is allocated. Streaming with
+    /// [`simulate_into`] and a recorder of your own has no such bound.
+    pub max_samples: usize,
 }
+
+/// The default [`SimConfig::max_samples`]: ten million samples, about 1.8 GB for a
+/// 13-state, 3-input plant.
+pub const DEFAULT_MAX_SAMPLES: usize = 10_000_000;
 
 impl<const M: usize> SimConfig<M> {
     /// A run of `horizon` seconds, control and integration every `step` seconds, RK4,
@@ -57,12 +75,26 @@ impl<const M: usize> SimConfig<M> {
             integrator: Integrator::Rk4,
             u_min: SVector::repeat(f64::NEG_INFINITY),
             u_max: SVector::repeat(f64::INFINITY),
+            max_samples: DEFAULT_MAX_SAMPLES,
         }
+    }
+
+    /// The number of integrator steps of the run, checked: at most 2⁵³ (so that time
+    /// k · step stays exact), or an error before anything is allocated.
+    pub fn steps<E>(&self) -> Result<usize, SimError<E>> {
+        self.steps_per_period()?;
+        let steps = (self.horizon / self.step).round().max(1.0);
+        if !(steps <= MAX_STEPS) || steps > usize::MAX as f64 {
+            return Err(SimError::InvalidConfig(
+                "the run has more than 2^53 integrator steps: a longer step or a shorter horizon",
+            ));
+        }
+        Ok(steps as usize)
     }
 
     /// Integrator steps per control period, or an error if the period is not a whole
     /// multiple of the step.
-    fn steps_per_period(&self) -> Result<usize, SimError> {
+    fn steps_per_period<E>(&self) -> Result<usize, SimError<E>> {
         let ok = |v: f64| v.is_finite() && v > 0.0;
         if !ok(self.horizon) || !ok(self.step) || !ok(self.control_period) {
             return Err(SimError::InvalidConfig(
@@ -71,6 +103,11 @@ impl<const M: usize> SimConfig<M> {
         }
         let ratio = self.control_period / self.step;
         let k = ratio.round();
+        if !(k <= MAX_STEPS) {
+            return Err(SimError::InvalidConfig(
+                "the control period holds more than 2^53 integrator steps",
+            ));
+        }
         if k < 1.0 || (ratio - k).abs() > 1e-9 * ratio {
             return Err(SimError::InvalidConfig(
                 "the control period must be a whole multiple of the integrator step",
@@ -88,19 +125,28 @@ impl<const M: usize> SimConfig<M> {
     }
 }
 
-/// Why a run stopped.
+/// Why a run stopped. `E` is the controller's error type ([`Controller::Error`]).
 #[derive(Clone, Debug, Error, PartialEq)]
-pub enum SimError {
+pub enum SimError<E = FlopError> {
     /// The settings are inconsistent.
     #[error("invalid simulation settings: {0}")]
     InvalidConfig(&'static str),
+    /// Recording the run in a [`Trajectory`] would take more samples than
+    /// [`SimConfig::max_samples`].
+    #[error("the run would record {samples} samples, more than the limit of {limit}: take a longer step or a shorter horizon, raise `SimConfig::max_samples`, or stream the samples with `simulate_into`")]
+    TooManySamples {
+        /// The samples the run would record.
+        samples: usize,
+        /// [`SimConfig::max_samples`].
+        limit: usize,
+    },
     /// The controller failed.
     #[error("the controller failed at t = {t}: {source}")]
     Controller {
         /// Time of the failure.
         t: f64,
         /// The controller's error.
-        source: FlopError,
+        source: E,
     },
     /// The state became NaN or infinite.
     #[error("the state diverged (non-finite) at t = {t}")]
@@ -110,8 +156,55 @@ pub enum SimError {
     },
 }
 
+/// A run that stopped early: why, and every sample recorded up to the failure, so that
+/// what went wrong can be plotted.
+#[derive(Clone, Debug, Error, PartialEq)]
+#[error("{error} ({} samples recorded before)", partial.t.len())]
+pub struct SimFailure<const N: usize, const M: usize, E = FlopError> {
+    /// Why the run stopped.
+    #[source]
+    pub error: SimError<E>,
+    /// The samples up to the failure (empty when the settings were refused).
+    pub partial: Box<Trajectory<N, M>>,
+}
+
+impl<const N: usize, const M: usize, E> From<SimFailure<N, M, E>> for SimError<E> {
+    fn from(failure: SimFailure<N, M, E>) -> Self {
+        failure.error
+    }
+}
+
+/// One sample of a run, as a [`Recorder`] receives it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<const N: usize, const M: usize> {
+    /// Time, in seconds.
+    pub t: f64,
+    /// The state.
+    pub x: SVector<f64, N>,
+    /// The input applied to the plant (after saturation and actuator lag).
+    pub u: SVector<f64, M>,
+    /// The controller's command held from this time on, after saturation.
+    pub command: SVector<f64, M>,
+    /// The running cost J(t) so far.
+    pub cost: f64,
+    /// The controller's phase ([`Controller::phase`]).
+    pub phase: usize,
+}
+
+/// Where a run's samples go: one call per integrator step (and one at the end).
+pub trait Recorder<const N: usize, const M: usize> {
+    /// Takes one sample.
+    fn record(&mut self, sample: &Sample<N, M>);
+}
+
+impl<const N: usize, const M: usize, F: FnMut(&Sample<N, M>)> Recorder<N, M> for F {
+    fn record(&mut self, sample: &Sample<N, M>) {
+        self(sample)
+    }
+}
+
 /// A recorded run: one sample per integrator step.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory<const N: usize, const M: usize> {
     /// Times, in seconds.
     pub t: Vec<f64>,
@@ -121,11 +214,56 @@ pub struct Trajectory<const N: usize, const M: usize> {
     pub u: Vec<SVector<f64, M>>,
     /// The controller's commands held from each time on, after saturation.
     pub command: Vec<SVector<f64, M>>,
-    /// Running cost J(t) = ∫ ½eᵀQe + ½(u−u_T)ᵀR(u−u_T) + g(x) dt, e = x − x_T.
+    /// Running cost J(t) = ∫ ½eᵀQe + ½(u−u_T)ᵀR(u−u_T) + g(x) dt, e = x − x_T (angle
+    /// states' errors modulo a turn).
     pub cost: Vec<f64>,
+    /// The controller's phase at each time ([`Controller::phase`]; 0 without phases).
+    pub phase: Vec<usize>,
+    /// Which states are angles (the plant's [`Plant::ANGLE_STATES`]): compared with a
+    /// target modulo a turn by [`Trajectory::settling_time`].
+    pub angle_states: [bool; N],
+}
+
+impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
+    fn default() -> Self {
+        Self {
+            t: Vec::new(),
+            x: Vec::new(),
+            u: Vec::new(),
+            command: Vec::new(),
+            cost: Vec::new(),
+            phase: Vec::new(),
+            angle_states: [false; N],
+        }
+    }
+}
+
+impl<const N: usize, const M: usize> Recorder<N, M> for Trajectory<N, M> {
+    fn record(&mut self, sample: &Sample<N, M>) {
+        self.t.push(sample.t);
+        self.x.push(sample.x);
+        self.u.push(sample.u);
+        self.command.push(sample.command);
+        self.cost.push(sample.cost);
+        self.phase.push(sample.phase);
+    }
 }
 
 impl<const N: usize, const M: usize> Trajectory<N, M> {
+    /// An empty trajectory with room for `samples` samples, for a plant with
+    /// `angle_states`.
+    pub fn with_capacity(samples: usize, angle_states: [bool; N]) -> Self {
+        Self {
+            t: Vec::with_capacity(samples),
+            x: Vec::with_capacity(samples),
+            u: Vec::with_capacity(samples),
+            command: Vec::with_capacity(samples),
+            cost: Vec::with_capacity(samples),
+            phase: Vec::with_capacity(samples),
+            angle_states,
+        }
+    }
+
     /// J at the end of the run.
     pub fn final_cost(&self) -> f64 {
         self.cost.last().copied().unwrap_or(0.0)
@@ -139,9 +277,12 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
     }
 
     /// The first time from which every later sample satisfies
-    /// max_i |x_i − target_i| ≤ `tolerance`; `None` if the run never settles.
+    /// max_i |x_i − target_i| ≤ `tolerance` (angle states modulo a turn); `None` if
+    /// the run never settles.
     pub fn settling_time(&self, target: &SVector<f64, N>, tolerance: f64) -> Option<f64> {
-        let outside = |x: &SVector<f64, N>| (x - target).amax() > tolerance;
+        let outside = |x: &SVector<f64, N>| {
+            crate::angles::state_error(x, target, &self.angle_states).amax() > tolerance
+        };
         match self.x.iter().rposition(outside) {
             None => self.t.first().copied(),
             Some(k) if k + 1 < self.t.len() => Some(self.t[k + 1]),
@@ -149,7 +290,8 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
         }
     }
 
-    /// Writes the run as CSV: a header `t,<states>,<inputs>,J`, then one row per sample.
+    /// Writes the run as CSV: a header `t,<states>,<inputs>,J,phase`, then one row per
+    /// sample.
     ///
     /// Hand-written rather than with the `csv` crate: the columns are plain numbers and
     /// names without separators, so no quoting is ever needed.
@@ -163,29 +305,34 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
         header.extend(state_names.iter().map(|s| s.to_string()));
         header.extend(input_names.iter().map(|s| s.to_string()));
         header.push("J".into());
+        header.push("phase".into());
         writeln!(out, "{}", header.join(","))?;
         for k in 0..self.t.len() {
             write!(out, "{}", self.t[k])?;
             for v in self.x[k].iter().chain(self.u[k].iter()) {
                 write!(out, ",{v}")?;
             }
-            writeln!(out, ",{}", self.cost[k])?;
+            let phase = self.phase.get(k).copied().unwrap_or(0);
+            writeln!(out, ",{},{phase}", self.cost[k])?;
         }
         Ok(())
     }
 }
 
-/// The running-cost integrand ½eᵀQe + ½(u−u_T)ᵀR(u−u_T) + g(x).
-fn running_cost<P: Plant<N, M>, const N: usize, const M: usize>(
+/// The running-cost integrand ½eᵀQe + ½(u−u_T)ᵀR(u−u_T) + g(x), with the angle states
+/// taken within half a turn of the target ([`crate::angles`]): their error the short
+/// way round, the penalty on the turn centred on the target.
+pub fn running_cost<P: Plant<N, M>, const N: usize, const M: usize>(
     plant: &P,
     cost: &CostSpec<N, M>,
     u_target: &SVector<f64, M>,
     x: &SVector<f64, N>,
     u: &SVector<f64, M>,
 ) -> f64 {
+    let x = crate::angles::near_target(x, &cost.target, &P::ANGLE_STATES);
     let e = x - cost.target;
     let du = u - u_target;
-    0.5 * e.dot(&(cost.q * e)) + 0.5 * du.dot(&(cost.r * du)) + plant.penalty(x)
+    0.5 * e.dot(&(cost.q * e)) + 0.5 * du.dot(&(cost.r * du)) + plant.penalty(&x)
 }
 
 /// One integrator step of ẋ = f(x, u) with u held, together with the running cost.
@@ -296,7 +443,7 @@ impl<const N: usize, const M: usize> Default for Perturbations<N, M> {
 }
 
 impl<const N: usize, const M: usize> Perturbations<N, M> {
-    fn check(&self) -> Result<(), SimError> {
+    fn check<E>(&self) -> Result<(), SimError<E>> {
         if self
             .actuator_lag
             .iter()
@@ -419,7 +566,7 @@ fn perturbed_step<P: Plant<N, M>, const N: usize, const M: usize>(
 /// Simulates the closed loop from `x0`. The controller is sampled at t = 0, T, 2T, …
 /// (T the control period) and its input, saturated, is held in between. J uses `cost`
 /// with `u_target` as the input reference, so that every controller of a comparison is
-/// scored against the same cost.
+/// scored against the same cost. On failure, the samples up to it come with the error.
 pub fn simulate<P, C, const N: usize, const M: usize>(
     plant: &P,
     controller: &mut C,
@@ -427,7 +574,7 @@ pub fn simulate<P, C, const N: usize, const M: usize>(
     cost: &CostSpec<N, M>,
     u_target: &SVector<f64, M>,
     config: &SimConfig<M>,
-) -> Result<Trajectory<N, M>, SimError>
+) -> Result<Trajectory<N, M>, SimFailure<N, M, C::Error>>
 where
     P: Plant<N, M>,
     C: Controller<N, M>,
@@ -452,24 +599,60 @@ pub fn simulate_with<P, C, const N: usize, const M: usize>(
     u_target: &SVector<f64, M>,
     config: &SimConfig<M>,
     extras: &Perturbations<N, M>,
-) -> Result<Trajectory<N, M>, SimError>
+) -> Result<Trajectory<N, M>, SimFailure<N, M, C::Error>>
 where
     P: Plant<N, M>,
     C: Controller<N, M>,
 {
+    let refused = |error| SimFailure {
+        error,
+        partial: Box::default(),
+    };
+    let samples = config.steps().map_err(refused)?.saturating_add(1);
+    if samples > config.max_samples {
+        return Err(refused(SimError::TooManySamples {
+            samples,
+            limit: config.max_samples,
+        }));
+    }
+    let mut traj = Trajectory::with_capacity(samples, P::ANGLE_STATES);
+    match simulate_into(
+        plant, controller, x0, cost, u_target, config, extras, &mut traj,
+    ) {
+        Ok(()) => Ok(traj),
+        Err(error) => Err(SimFailure {
+            error,
+            partial: Box::new(traj),
+        }),
+    }
+}
+
+/// The closed loop of [`simulate_with`], each sample handed to `recorder` as it is
+/// made (a [`Trajectory`], or a closure that streams or decimates): nothing is
+/// allocated per step, and the run's length is bounded only by 2⁵³ steps. On failure,
+/// the recorder holds every sample up to it.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_into<P, C, R, const N: usize, const M: usize>(
+    plant: &P,
+    controller: &mut C,
+    x0: SVector<f64, N>,
+    cost: &CostSpec<N, M>,
+    u_target: &SVector<f64, M>,
+    config: &SimConfig<M>,
+    extras: &Perturbations<N, M>,
+    recorder: &mut R,
+) -> Result<(), SimError<C::Error>>
+where
+    P: Plant<N, M>,
+    C: Controller<N, M>,
+    R: Recorder<N, M> + ?Sized,
+{
     let per_period = config.steps_per_period()?;
+    let steps = config.steps()?;
     extras.check()?;
     if x0.iter().any(|v| !v.is_finite()) {
         return Err(SimError::Diverged { t: 0.0 });
     }
-    let steps = (config.horizon / config.step).round().max(1.0) as usize;
-    let mut traj = Trajectory {
-        t: Vec::with_capacity(steps + 1),
-        x: Vec::with_capacity(steps + 1),
-        u: Vec::with_capacity(steps + 1),
-        command: Vec::with_capacity(steps + 1),
-        cost: Vec::with_capacity(steps + 1),
-    };
     let mut rng = extras.noise.map(|n| ChaCha8Rng::seed_from_u64(n.seed));
     let unit = Normal::new(0.0, 1.0).map_err(|_| SimError::InvalidConfig("noise distribution"))?;
     let mut impulses_done = vec![false; extras.disturbances.len()];
@@ -497,18 +680,21 @@ where
             let raw = controller
                 .control(t, &measured)
                 .map_err(|source| SimError::Controller { t, source })?;
-            command = raw.zip_zip_map(&config.u_min, &config.u_max, |v, lo, hi| v.clamp(lo, hi));
+            command = raw.zip_zip_map(&config.u_min, &config.u_max, |v, lo, hi| v.max(lo).min(hi));
             for jx in 0..M {
                 if !(extras.actuator_lag[jx] > 0.0) {
                     applied[jx] = command[jx];
                 }
             }
         }
-        traj.t.push(t);
-        traj.x.push(x);
-        traj.u.push(applied);
-        traj.command.push(command);
-        traj.cost.push(j);
+        recorder.record(&Sample {
+            t,
+            x,
+            u: applied,
+            command,
+            cost: j,
+            phase: controller.phase(),
+        });
         if k == steps {
             break;
         }
@@ -537,5 +723,5 @@ where
         applied = next_applied;
         j += dj;
     }
-    Ok(traj)
+    Ok(())
 }

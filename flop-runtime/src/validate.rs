@@ -59,7 +59,7 @@ pub fn check_cost<const N: usize, const M: usize>(cost: &CostSpec<N, M>) -> Resu
     finite(cost.q.iter().all(|v| v.is_finite()), "Q")?;
     finite(cost.s.iter().all(|v| v.is_finite()), "S")?;
     finite(cost.r.iter().all(|v| v.is_finite()), "R")?;
-    if !(cost.dtau.is_finite() && cost.dtau > 0.0) {
+    if !(cost.dtau.is_finite() && cost.dtau > 0.0 && (1.0 / cost.dtau).is_finite()) {
         return Err(FlopError::InvalidDtau(cost.dtau));
     }
     check_semidefinite(&cost.q, "Q")?;

@@ -15,11 +15,12 @@
 
 use std::f64::consts::PI;
 
+use flop_runtime::angles::plant_near_target;
 use flop_runtime::plant;
 use flop_runtime::{
     lqr_design, simulate_with, Controller, CostSpec, Disturbance, DisturbanceKind, FlopController,
-    FlopError, LinearFeedback, Nmpc, NmpcSettings, Perturbations, Plant, SMatrix, SVector,
-    SensorNoise, SimConfig, SimError, Trajectory,
+    FlopError, LinearFeedback, Nmpc, NmpcError, NmpcSettings, Perturbations, Plant, SMatrix,
+    SVector, SensorNoise, SimConfig, SimError, Trajectory,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -36,7 +37,7 @@ plant! {
             k1: 80.0, k2: 4.0, k3: 4.0,   // eq 95 heights (Table 3)
             a1: 0.125, a2: 50.0, a3: 50.0, // eq 95 widths (Table 3)
         }
-        state { x, theta, v, omega }
+        state { x, theta: angle, v, omega }
         input { force }
         dynamics {
             let s = theta.sin();
@@ -87,33 +88,16 @@ pub const IMPULSE_TIME: f64 = 15.0;
 /// Case 4: the jump of θ̇ the impulse causes, in rad/s.
 pub const IMPULSE_RATE: f64 = 1.0;
 
-/// θ wrapped into [−π, π): the controllers measure the angle modulo a turn, as an
-/// encoder does, so that the potential of eq 95 (defined on one turn) applies after the
-/// pendulum has gone over the top.
+/// θ wrapped into [−π, π): θ is an angle state (`theta: angle`), which every
+/// controller, the running cost and the success test measure modulo a turn, as an
+/// encoder does; the potential of eq 95 is defined on that turn.
 pub fn wrap_angle(theta: f64) -> f64 {
-    (theta + PI).rem_euclid(2.0 * PI) - PI
+    flop_runtime::angles::wrap_angle(theta)
 }
 
-fn wrapped(x: &SVector<f64, 4>) -> SVector<f64, 4> {
-    SVector::from([x[0], wrap_angle(x[1]), x[2], x[3]])
-}
-
-/// A controller that sees θ wrapped into [−π, π).
-#[derive(Clone, Debug)]
-pub struct AngleWrapped<C>(pub C);
-
-impl<C: Controller<4, 1>> Controller<4, 1> for AngleWrapped<C> {
-    fn control(&mut self, t: f64, x: &SVector<f64, 4>) -> Result<SVector<f64, 1>, FlopError> {
-        self.0.control(t, &wrapped(x))
-    }
-}
-
-/// FLOP's controller for the swing-up: the S-weighted law (eq 97) of the plant's cost,
-/// measuring θ modulo a turn.
-pub fn flop_controller(
-    plant: CartPole,
-) -> Result<AngleWrapped<FlopController<CartPole, 4, 1>>, FlopError> {
-    FlopController::new(plant, CartPole::default_cost()).map(AngleWrapped)
+/// FLOP's controller for the swing-up: the S-weighted law (eq 97) of the plant's cost.
+pub fn flop_controller(plant: CartPole) -> Result<FlopController<CartPole, 4, 1>, FlopError> {
+    FlopController::new(plant, CartPole::default_cost())
 }
 
 /// The energy-based swing-up with an LQR catch (thesis eq 98; Åström and Furuta,
@@ -168,11 +152,13 @@ impl EnergySwingUp {
 }
 
 impl Controller<4, 1> for EnergySwingUp {
+    type Error = FlopError;
+
     fn control(&mut self, t: f64, x: &SVector<f64, 4>) -> Result<SVector<f64, 1>, FlopError> {
         if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(FlopError::NonFiniteState { index, value });
         }
-        let y = wrapped(x);
+        let y = plant_near_target::<CartPole, 4, 1>(x, &SVector::zeros());
         if y[1].abs() < self.switch_angle {
             return self.catch.control(t, &y);
         }
@@ -221,17 +207,16 @@ pub fn nmpc_settings(cost: &CostSpec<4, 1>) -> NmpcSettings<4, 1> {
     settings.terminal = cost.s;
     settings.input_lower = SVector::from([-FORCE_LIMIT]);
     settings.input_upper = SVector::from([FORCE_LIMIT]);
-    settings.wrapped = [false, true, false, false];
     settings
 }
 
 /// The NMPC baseline for the swing-up: single shooting over 1 s with FLOP's cost
-/// (Q, R and the eq 95 potential), measuring θ modulo a turn.
+/// (Q, R and the eq 95 potential), its prediction measuring θ modulo a turn.
 pub fn nmpc_controller(
     plant: CartPole,
     cost: CostSpec<4, 1>,
-) -> Result<AngleWrapped<Nmpc<CartPole, 4, 1>>, FlopError> {
-    Nmpc::new(plant, cost, nmpc_settings(&cost)).map(AngleWrapped)
+) -> Result<Nmpc<CartPole, 4, 1>, FlopError> {
+    Nmpc::new(plant, cost, nmpc_settings(&cost))
 }
 
 /// The simulation settings of the study: RK4 at 1 ms, control at 100 Hz, the force
@@ -312,7 +297,7 @@ impl Run {
     }
 
     /// Simulates the run.
-    pub fn simulate(&self) -> Result<Trajectory<4, 1>, SimError> {
+    pub fn simulate(&self) -> Result<Trajectory<4, 1>, RunError> {
         let nominal = CartPole::default();
         let truth = CartPole::new(self.truth);
         let extras = Perturbations {
@@ -320,33 +305,47 @@ impl Run {
             disturbances: self.disturbances.clone(),
             noise: self.noise,
         };
-        let at_start = |source| SimError::Controller { t: 0.0, source };
         let (cost, config, u_t) = (&self.cost, &self.config, SVector::zeros());
-        match self.law {
+        Ok(match self.law {
             Law::Flop => {
-                let mut c = FlopController::new(nominal, *cost)
-                    .map(AngleWrapped)
-                    .map_err(at_start)?;
+                let mut c = FlopController::new(nominal, *cost).map_err(RunError::SetUp)?;
                 simulate_with(&truth, &mut c, self.x0, cost, &u_t, config, &extras)
+                    .map_err(|f| RunError::Flop(f.error))?
             }
             Law::Nmpc => {
-                let mut c = nmpc_controller(nominal, *cost).map_err(at_start)?;
+                let mut c = nmpc_controller(nominal, *cost).map_err(RunError::SetUp)?;
                 simulate_with(&truth, &mut c, self.x0, cost, &u_t, config, &extras)
+                    .map_err(|f| RunError::Nmpc(f.error))?
             }
             Law::Energy => {
-                let mut c = EnergySwingUp::new(&nominal).map_err(at_start)?;
+                let mut c = EnergySwingUp::new(&nominal).map_err(RunError::SetUp)?;
                 c.force_limit = config.u_max[0].min(-config.u_min[0]);
                 simulate_with(&truth, &mut c, self.x0, cost, &u_t, config, &extras)
+                    .map_err(|f| RunError::Flop(f.error))?
             }
-        }
+        })
     }
 
     /// Simulates the run and scores it.
-    pub fn figures(&self) -> Result<(Trajectory<4, 1>, Figures), SimError> {
+    pub fn figures(&self) -> Result<(Trajectory<4, 1>, Figures), RunError> {
         let traj = self.simulate()?;
         let f = figures(&traj, &self.truth, self.config.step);
         Ok((traj, f))
     }
+}
+
+/// Why a run of the study stopped.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// A controller could not be built.
+    #[error("the controller could not be built: {0}")]
+    SetUp(FlopError),
+    /// The run of FLOP or of the energy method failed.
+    #[error(transparent)]
+    Flop(SimError<FlopError>),
+    /// The run of the NMPC baseline failed.
+    #[error(transparent)]
+    Nmpc(SimError<NmpcError>),
 }
 
 /// Masses and length each scaled by an independent uniform factor in [0.9, 1.1].

@@ -73,14 +73,14 @@ pub fn run_flop(dtau: f64) -> Result<Trajectory<1, 1>, SimError> {
     let mut flop = FlopController::new(plant, cost)
         .map_err(|source| SimError::Controller { t: 0.0, source })?;
     let u_t = *flop.target_input();
-    simulate(
+    Ok(simulate(
         &plant,
         &mut flop,
         SVector::from([X0]),
         &cost,
         &u_t,
         &config(),
-    )
+    )?)
 }
 
 /// The LQR gain at the target (eq 53-57).
@@ -103,14 +103,14 @@ pub fn run_lqr() -> Result<Trajectory<1, 1>, SimError> {
         x_target: cost.target,
         u_target: u_t,
     };
-    simulate(
+    Ok(simulate(
         &plant,
         &mut lqr,
         SVector::from([X0]),
         &cost,
         &u_t,
         &config(),
-    )
+    )?)
 }
 
 /// The figures of one run.

@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use flop_runtime::{
-    lqr_design, simulate_with, Controller, CostSpec, FlopController, Perturbations, Plant, SMatrix,
-    SVector, SensorNoise, SimConfig, Trajectory,
+    lqr_design, simulate_with, Controller, CostSpec, FlopController, FlopError, Perturbations,
+    Plant, SMatrix, SVector, SensorNoise, SimConfig, Trajectory,
 };
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
@@ -72,7 +72,7 @@ pub fn simulate(s: &Scenario, x0: f64, law: Law) -> Result<Trajectory<1, 1>, Str
     let mut flop = FlopController::new(plant, cost).map_err(|e| e.to_string())?;
     let u_t = *flop.target_input();
     let mut lqr;
-    let controller: &mut dyn Controller<1, 1> = match law {
+    let mut controller: &mut dyn Controller<1, 1, Error = FlopError> = match law {
         Law::Flop => &mut flop,
         Law::Lqr => {
             lqr = lqr_design(&plant, &cost)
@@ -83,7 +83,7 @@ pub fn simulate(s: &Scenario, x0: f64, law: Law) -> Result<Trajectory<1, 1>, Str
     };
     simulate_with(
         &plant,
-        &mut Dyn(controller),
+        &mut controller,
         SVector::from([x0]),
         &cost,
         &u_t,
@@ -91,19 +91,6 @@ pub fn simulate(s: &Scenario, x0: f64, law: Law) -> Result<Trajectory<1, 1>, Str
         &extras,
     )
     .map_err(|e| e.to_string())
-}
-
-/// A `&mut dyn Controller` as a `Controller` (the simulator is generic over it).
-struct Dyn<'a>(&'a mut dyn Controller<1, 1>);
-
-impl Controller<1, 1> for Dyn<'_> {
-    fn control(
-        &mut self,
-        t: f64,
-        x: &SVector<f64, 1>,
-    ) -> Result<SVector<f64, 1>, flop_runtime::FlopError> {
-        self.0.control(t, x)
-    }
 }
 
 /// J(T), settling time (2 % of |x0 − x_T|, `None` if never) and peak |u| of a run.

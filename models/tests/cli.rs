@@ -63,7 +63,7 @@ fn run_prints_the_summary_and_writes_the_trajectory() {
         "{s}"
     );
     let csv = std::fs::read_to_string(dir.join("scalar/run.csv")).unwrap();
-    assert!(csv.starts_with("t,x,u,J\n"));
+    assert!(csv.starts_with("t,x,u,J,phase\n"));
     assert_eq!(csv.lines().count(), 5002);
     for plot in ["run_x.svg", "run_u.svg"] {
         let svg = std::fs::read_to_string(dir.join("scalar").join(plot)).unwrap();
@@ -218,7 +218,10 @@ fn run_cartpole_swings_up_and_writes_plots() {
         "{s}"
     );
     let csv = std::fs::read_to_string(dir.join("cartpole/run.csv")).unwrap();
-    assert!(csv.starts_with("t,x,theta,v,omega,force,J\n"), "{csv:.60}");
+    assert!(
+        csv.starts_with("t,x,theta,v,omega,force,J,phase\n"),
+        "{csv:.60}"
+    );
     for plot in ["run_theta.svg", "run_x.svg", "run_u.svg"] {
         let svg = std::fs::read_to_string(dir.join("cartpole").join(plot)).unwrap();
         assert!(

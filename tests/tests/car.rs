@@ -111,6 +111,8 @@ fn the_bike_is_finite_at_standstill_reversing_and_launching() {
     // A launch from rest, open loop: 150 N m on each axle and a little steering, 5 s.
     struct Hold(SVector<f64, 3>);
     impl Controller<9, 3> for Hold {
+        type Error = FlopError;
+
         fn control(&mut self, _t: f64, _x: &SVector<f64, 9>) -> Result<SVector<f64, 3>, FlopError> {
             Ok(self.0)
         }
@@ -272,29 +274,4 @@ fn the_track_potential_alone_loses_the_ring_and_helps_the_radius_strategy() {
         "{both} vs {radius_only}"
     );
     assert!(ring(Strategy::Track) > 100.0);
-}
-
-#[test]
-fn a_schedule_switches_controllers_at_their_start_times() {
-    struct Constant(f64);
-    impl Controller<1, 1> for Constant {
-        fn control(&mut self, _t: f64, _x: &SVector<f64, 1>) -> Result<SVector<f64, 1>, FlopError> {
-            Ok(SVector::from([self.0]))
-        }
-    }
-    let mut schedule = cruise::Schedule::new(
-        Constant(1.0),
-        vec![(2.0, Constant(2.0)), (5.0, Constant(3.0))],
-    );
-    let x = SVector::from([0.0]);
-    for (t, expected) in [
-        (0.0, 1.0),
-        (1.99, 1.0),
-        (2.0, 2.0),
-        (4.9, 2.0),
-        (5.0, 3.0),
-        (1e3, 3.0),
-    ] {
-        assert_eq!(schedule.control(t, &x).unwrap()[0], expected, "at t = {t}");
-    }
 }

@@ -1,10 +1,14 @@
 //! The FLOP law (thesis eq 84) against the equations it solves, the scalar LQR
 //! equivalence of thesis §2.4, and the typed errors of bad tuning and bad states.
 
+use flop_runtime::angles::plant_near_target;
 use flop_runtime::lqr::scalar_lqr_gain;
 use flop_runtime::{
     plant, CostSpec, FlopController, FlopError, InputLinearisation, Plant, SMatrix, SVector,
 };
+mod common;
+
+use common::lever::Lever;
 use models::cartpole::CartPole;
 use models::scalar::ScalarTanh;
 use rand::rngs::StdRng;
@@ -121,7 +125,8 @@ fn check_residuals<P: Plant<N, M> + Copy, const N: usize, const M: usize>(
     let mut rng = StdRng::seed_from_u64(7);
     let mut checked = 0;
     for _ in 0..1000 {
-        let x = sample(&mut rng);
+        // Angle states are evaluated within half a turn of their target.
+        let x = plant_near_target::<P, N, M>(&sample(&mut rng), &cost.target);
         let (lambda, u) = match (flop.costate(&x), flop.control(&x)) {
             (Ok(l), Ok(u)) => (l, u),
             (Err(FlopError::SingularSystem { .. }), _) => continue,
@@ -153,6 +158,27 @@ fn flop_law_residuals_on_the_cartpole() {
 }
 
 #[test]
+fn flop_law_residuals_with_an_input_jacobian_at_the_target() {
+    // u_T ≠ 0 and h depends on θ: the law's Φ̃ = Φ + 𝒜 with 𝒜 = ∂(h u_T)/∂x ≠ 0.
+    let plant = Lever::default();
+    assert!(
+        plant
+            .input_jacobian(&Lever::default_cost().target, &SVector::from([3.0]))
+            .amax()
+            > 0.1
+    );
+    check_residuals(plant, Lever::default_cost(), |rng| {
+        SVector::from([rng.gen_range(-3.0..3.0), rng.gen_range(-4.0..4.0)])
+    });
+    // With an obstacle in the penalty too (γ ≠ 0).
+    let mut with_obstacle = plant;
+    with_obstacle.params.w_obs = 30.0;
+    check_residuals(with_obstacle, Lever::default_cost(), |rng| {
+        SVector::from([rng.gen_range(-3.0..3.0), rng.gen_range(-4.0..4.0)])
+    });
+}
+
+#[test]
 fn flop_law_residuals_on_the_scalar_plant() {
     check_residuals(ScalarTanh::default(), ScalarTanh::default_cost(), |rng| {
         SVector::from([rng.gen_range(-3.0..3.0)])
@@ -171,20 +197,22 @@ fn target_input_holds_the_target() {
 }
 
 #[test]
-fn the_cartpole_input_linearisation_is_used_by_default() {
-    let mut cost = CartPole::default_cost();
-    cost.s = SMatrix::zeros();
-    let plant = CartPole::default();
+fn the_linearisation_at_the_target_is_the_default_and_differs_from_the_constant_one() {
+    // u_T ≠ 0 and h depends on θ: 𝒜 ≠ 0, and the two choices give other inputs.
+    let plant = Lever::default();
+    let cost = Lever::default_cost();
     let mut at_target = FlopController::new(plant, cost).unwrap();
     let mut constant =
         FlopController::with_linearisation(plant, cost, InputLinearisation::Constant).unwrap();
-    // u_T = 0 for the upright cart-pole, so 𝒜 = ∂(h u)/∂x at (x_T, u_T) vanishes and
-    // both choices agree; away from u_T = 0 they would not.
-    let x = SVector::from([0.1, 0.3, -0.2, 0.5]);
-    assert_eq!(
+    assert!(at_target.target_input()[0].abs() > 1.0);
+    assert!(at_target.input_jacobian().amax() > 0.1);
+    assert_eq!(*constant.input_jacobian(), SMatrix::<f64, 2, 2>::zeros());
+    let x = SVector::from([0.4, -0.5]);
+    let (a, c) = (
         at_target.control(&x).unwrap(),
-        constant.control(&x).unwrap()
+        constant.control(&x).unwrap(),
     );
+    assert!((a - c).amax() > 1e-3, "{a} against {c}");
     assert_eq!(at_target.linearisation(), InputLinearisation::AtTarget);
 }
 

@@ -1,6 +1,7 @@
 //! The S-weighted law (thesis eq 94-97) and the input-penalty law (eq 108-110) against
 //! the stationarity equations they solve.
 
+use flop_runtime::angles::plant_near_target;
 use flop_runtime::input_solve::NewtonSettings;
 use flop_runtime::InputLinearisation;
 use flop_runtime::{
@@ -35,7 +36,8 @@ fn s_weighted_law_solves_its_stationarity_equations() {
     let mut rng = StdRng::seed_from_u64(3);
     let (mut worst_u, mut worst_l, mut checked) = (0.0f64, 0.0f64, 0);
     for _ in 0..1500 {
-        let x = random_cartpole_state(&mut rng);
+        // θ is an angle state: the law evaluates at θ within half a turn of its target.
+        let x = plant_near_target::<CartPole, 4, 1>(&random_cartpole_state(&mut rng), &cost.target);
         let (lambda, u) = match (flop.costate(&x), flop.control(&x)) {
             (Ok(l), Ok(u)) => (l, u),
             (Err(FlopError::SingularSystem { .. }), _) => continue,
@@ -207,7 +209,11 @@ fn relinearisation_matches_finite_differences_of_the_plant() {
     let mut rng = StdRng::seed_from_u64(21);
     let mut checked = 0;
     for _ in 0..200 {
-        let x = random_cartpole_state(&mut rng);
+        // θ is an angle state: the law evaluates at θ within half a turn of its target.
+        let x = plant_near_target::<CartPole, 4, 1>(
+            &random_cartpole_state(&mut rng),
+            &flop.cost().target,
+        );
         let local = flop.local_model(&x);
         let u_bar = *flop.last_input();
         let h = 1e-6;
@@ -250,7 +256,8 @@ fn relinearised_s_law_solves_its_stationarity_equations() {
     let mut rng = StdRng::seed_from_u64(4);
     let (mut worst, mut checked) = (0.0f64, 0);
     for _ in 0..1000 {
-        let x = random_cartpole_state(&mut rng);
+        // θ is an angle state: the law evaluates at θ within half a turn of its target.
+        let x = plant_near_target::<CartPole, 4, 1>(&random_cartpole_state(&mut rng), &cost.target);
         let local = flop.local_model(&x);
         let (lambda, u) = match (flop.costate(&x), flop.control(&x)) {
             (Ok(l), Ok(u)) => (l, u),

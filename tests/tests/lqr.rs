@@ -1,8 +1,9 @@
 //! The Riccati solver, LQR on generated plants, controllability, and the G that makes
 //! FLOP exactly LQR (thesis eq 78, corrected).
 
+use flop_runtime::lqr::lqr;
 use flop_runtime::lqr::{linearise, lqr_matched_g};
-use flop_runtime::riccati::{controllability_rank, lqr};
+use flop_runtime::riccati::controllability_rank;
 use flop_runtime::{lqr_design, CostSpec, FlopController, FlopError, Plant, SMatrix, SVector};
 use models::cartpole::CartPole;
 
@@ -27,7 +28,8 @@ fn riccati_cases<const N: usize, const M: usize>(rng: &mut StdRng, cases: usize)
         let b: SMatrix<f64, N, M> = random(rng);
         let q = random_spd::<N>(rng, 0.0);
         let r = random_spd::<M>(rng, 0.1);
-        let (p, k, rel) = lqr(&a, &b, &q, &r).unwrap_or_else(|e| panic!("n = {N}, m = {M}: {e}"));
+        let design = lqr(&a, &b, &q, &r).unwrap_or_else(|e| panic!("n = {N}, m = {M}: {e}"));
+        let (p, k, rel) = (design.p, design.k, design.relative_residual);
         // Independent check of the residual, and of the properties of the solution.
         let res =
             a.transpose() * p + p * a - p * b * r.try_inverse().unwrap() * b.transpose() * p + q;

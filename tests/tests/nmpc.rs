@@ -1,7 +1,7 @@
 //! The NMPC baseline (`flop_runtime::nmpc`): its adjoint gradient against finite
 //! differences, LQR on a linear-quadratic problem, its errors, and the swing-up.
 
-use flop_runtime::{plant, FlopError, Nmpc, NmpcSettings, Plant, SVector};
+use flop_runtime::{plant, FlopError, Nmpc, NmpcError, NmpcSettings, Plant, SVector};
 use models::cartpole::{nmpc_settings, CartPole, Case, Law, Run};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -121,7 +121,7 @@ fn bad_settings_and_states_are_typed_errors() {
     let mut nmpc = Nmpc::new(plant, cost, nmpc_settings(&cost)).expect("nmpc");
     assert!(matches!(
         nmpc.control(&SVector::from([0.0, f64::NAN, 0.0, 0.0])),
-        Err(FlopError::NonFiniteState { index: 1, .. })
+        Err(NmpcError::NonFiniteState { index: 1, .. })
     ));
 }
 

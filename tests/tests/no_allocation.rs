@@ -5,7 +5,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use flop_runtime::sim::step;
-use flop_runtime::{FlopController, Integrator, Plant, SMatrix, SVector};
+use flop_runtime::{
+    Controller, FlopController, Integrator, Phase, Plant, SMatrix, SVector, Schedule, Switch,
+};
 use models::cartpole::CartPole;
 
 thread_local! {
@@ -74,4 +76,50 @@ fn control_and_simulation_steps_do_not_allocate() {
         n, 0,
         "{n} allocations in 100 steps of each law and of the simulation"
     );
+}
+
+#[test]
+fn changes_while_running_do_not_allocate() {
+    // A new target, a moving reference, new parameters (read by the dynamics, and by
+    // the penalty alone), a new cost, a phase switch: none allocates.
+    let plant = CartPole::default();
+    let mut flop = FlopController::new(plant, CartPole::default_cost()).unwrap();
+    let mut plain = CartPole::default_cost();
+    plain.s = SMatrix::zeros();
+    let mut schedule = Schedule::new(
+        plant,
+        [
+            Phase::new("weighted", CartPole::default_cost()).until(Switch::AtTime(0.5)),
+            Phase::new("plain", plain),
+        ],
+    )
+    .unwrap();
+    let x = SVector::from([0.1, 0.2, 0.0, -0.1]);
+    let mut sink = 0.0;
+    let n = allocations_during(|| {
+        for k in 0..50 {
+            let shift = 0.01 * k as f64;
+            flop.set_target(SVector::from([shift, 0.0, 0.0, 0.0]))
+                .unwrap();
+            sink += flop
+                .set_reference(
+                    SVector::from([shift, 0.0, 0.1, 0.0]),
+                    SVector::from([0.1, 0.0, 0.0, 0.0]),
+                )
+                .unwrap();
+            flop.update_params(|p| p.m_cart = 1.0 + shift).unwrap();
+            flop.update_params(|p| p.k1 = 80.0 + shift).unwrap();
+            flop.set_cost(if k % 2 == 0 {
+                plain
+            } else {
+                CartPole::default_cost()
+            })
+            .unwrap();
+            sink += flop.control(&x).unwrap()[0];
+            sink += schedule.control(shift * 20.0, &x).unwrap()[0];
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(schedule.phase(), 1);
+    assert_eq!(n, 0, "{n} allocations in 50 rounds of changes");
 }

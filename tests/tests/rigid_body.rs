@@ -19,8 +19,8 @@ fn every_derivative_of_the_13_state_rigid_body_matches_num_dual() {
 fn the_re_linearised_controller_steps_the_13_state_body() {
     // h(x) is the quaternion's rotation: re-linearised every step (eq 148-150), from a
     // state off the target, the law returns finite forces that push towards it. At
-    // rest, atan2(w, u) has no derivative (0/0) and the law reports a singular system
-    // rather than a NaN.
+    // rest, atan2(w, u) has no derivative (0/0) and the law reports the non-finite
+    // entry of the Jacobian, named, rather than a NaN or a "singular system".
     let plant = RigidBody13::default();
     let mut flop = FlopController::with_linearisation(
         plant,
@@ -34,10 +34,18 @@ fn the_re_linearised_controller_steps_the_13_state_body() {
     x[7] = 0.01; // moving forward at 1 cm/s (at rest the angles of attack are 0/0)
     let mut at_rest = x;
     at_rest[7] = 0.0;
-    assert!(matches!(
-        flop.control(&at_rest),
-        Err(flop_runtime::FlopError::SingularSystem { .. })
-    ));
+    let at_rest_error = flop.control(&at_rest).unwrap_err();
+    assert!(
+        matches!(
+            at_rest_error,
+            flop_runtime::FlopError::NonFiniteModel {
+                quantity: "the Jacobian ∂f/∂x",
+                ..
+            }
+        ),
+        "{at_rest_error}"
+    );
+    println!("at rest: {at_rest_error}");
     flop.reset();
     let u = flop.control(&x).expect("a finite input");
     assert!(u.iter().all(|v| v.is_finite()));

@@ -33,6 +33,8 @@ struct Recorder {
 }
 
 impl<const N: usize> Controller<N, 1> for Recorder {
+    type Error = FlopError;
+
     fn control(&mut self, t: f64, _x: &SVector<f64, N>) -> Result<SVector<f64, 1>, FlopError> {
         self.times.push(t);
         Ok(SVector::from([self.u]))
@@ -205,12 +207,12 @@ fn bad_settings_and_failures_are_typed_errors() {
         ..SimConfig::new(1.0, 0.01)
     };
     assert!(matches!(
-        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_period),
+        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_period).map_err(|f| f.error),
         Err(SimError::InvalidConfig(_))
     ));
     let bad_step = SimConfig::new(1.0, 0.0);
     assert!(matches!(
-        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_step),
+        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_step).map_err(|f| f.error),
         Err(SimError::InvalidConfig(_))
     ));
     let bad_limits = SimConfig {
@@ -219,7 +221,7 @@ fn bad_settings_and_failures_are_typed_errors() {
         ..SimConfig::new(1.0, 0.01)
     };
     assert!(matches!(
-        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_limits),
+        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_limits).map_err(|f| f.error),
         Err(SimError::InvalidConfig(_))
     ));
     assert!(matches!(
@@ -230,7 +232,8 @@ fn bad_settings_and_failures_are_typed_errors() {
             &cost,
             &SVector::zeros(),
             &SimConfig::new(1.0, 0.01)
-        ),
+        )
+        .map_err(|f| f.error),
         Err(SimError::Diverged { .. })
     ));
     // A controller failure stops the run with its time and cause.
@@ -245,6 +248,8 @@ fn bad_settings_and_failures_are_typed_errors() {
     type Law<'a> = &'a mut dyn FnMut(f64, &SVector<f64, 1>) -> Result<SVector<f64, 1>, FlopError>;
     struct Wrap<'a>(Law<'a>);
     impl Controller<1, 1> for Wrap<'_> {
+        type Error = FlopError;
+
         fn control(&mut self, t: f64, x: &SVector<f64, 1>) -> Result<SVector<f64, 1>, FlopError> {
             (self.0)(t, x)
         }
@@ -259,9 +264,16 @@ fn bad_settings_and_failures_are_typed_errors() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, SimError::Controller { t, source: FlopError::NonFiniteOutput } if (t - 0.51).abs() < 1e-9),
+        matches!(e.error, SimError::Controller { t, source: FlopError::NonFiniteOutput } if (t - 0.51).abs() < 1e-9),
         "{e:?}"
     );
+    // What was simulated up to the failure comes with the error: every sample before
+    // t = 0.51, the state still decaying.
+    let partial = &e.partial;
+    assert_eq!(partial.t.len(), 51, "samples at 0, 0.01, …, 0.50");
+    assert!((partial.t[50] - 0.5).abs() < 1e-12);
+    assert!(partial.x[50][0] < 1.0 && partial.x[50][0] > 0.0);
+    assert!(e.to_string().contains("51 samples recorded before"), "{e}");
 }
 
 #[test]
@@ -285,11 +297,11 @@ fn trajectories_export_to_csv() {
         .unwrap();
     let text = String::from_utf8(out).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "t,x,v,u,J");
+    assert_eq!(lines[0], "t,x,v,u,J,phase");
     assert_eq!(lines.len(), 4);
-    assert!(lines[1].starts_with("0,1,0,0,0"));
+    assert!(lines[1].starts_with("0,1,0,0,0,0"));
     let last: Vec<f64> = lines[3].split(',').map(|v| v.parse().unwrap()).collect();
-    assert_eq!(last.len(), 5);
+    assert_eq!(last.len(), 6);
     assert!((last[0] - 0.1).abs() < 1e-12 && (last[1] - 0.1f64.cos()).abs() < 1e-6);
 }
 
@@ -436,7 +448,8 @@ mod perturbations {
             &SVector::zeros(),
             &SimConfig::new(1.0, 0.1),
             &bad,
-        );
+        )
+        .map_err(|f| f.error);
         assert!(matches!(e, Err(SimError::InvalidConfig(_))));
     }
 
@@ -483,6 +496,8 @@ mod perturbations {
         /// Records what the controller is shown.
         struct Seen(Vec<f64>);
         impl Controller<1, 1> for Seen {
+            type Error = FlopError;
+
             fn control(
                 &mut self,
                 _t: f64,

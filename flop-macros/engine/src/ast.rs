@@ -7,7 +7,6 @@
 
 use proc_macro2::Span;
 use syn::parse::{Parse, ParseStream};
-use syn::punctuated::Punctuated;
 use syn::spanned::Spanned;
 use syn::{braced, parenthesized, Attribute, Expr, Ident, Token, Visibility};
 
@@ -23,6 +22,8 @@ pub struct PlantDef {
     pub params: Vec<ParamDef>,
     /// `state { .. }`, with the span of the section keyword.
     pub states: Option<(Span, Vec<Ident>)>,
+    /// The states declared `name: angle`: compared with their target modulo a turn.
+    pub angles: Vec<Ident>,
     /// `input { .. }`.
     pub inputs: Option<(Span, Vec<Ident>)>,
     /// Inputs declared `name: actuator(k = ..)` (thesis eq 85-89).
@@ -105,11 +106,31 @@ pub struct CostDef {
 const SECTIONS: &str = "`params`, `state`, `input`, `dynamics` or `cost`";
 const COST_KEYS: &str = "`target`, `Q`, `S`, `R`, `penalty`, `input_penalty`, `dtau` or `let`";
 
-fn names(input: ParseStream) -> syn::Result<Vec<Ident>> {
+/// `state { x, theta: angle, .. }`: the names, and those declared angles.
+fn states(input: ParseStream) -> syn::Result<(Vec<Ident>, Vec<Ident>)> {
     let content;
     braced!(content in input);
-    let list = Punctuated::<Ident, Token![,]>::parse_terminated(&content)?;
-    Ok(list.into_iter().collect())
+    let (mut list, mut angles) = (Vec::new(), Vec::new());
+    while !content.is_empty() {
+        let name: Ident = content.parse()?;
+        if content.peek(Token![:]) {
+            content.parse::<Token![:]>()?;
+            let kind: Ident = content.parse()?;
+            if kind != "angle" {
+                return Err(syn::Error::new(
+                    kind.span(),
+                    format!("unknown kind of state `{kind}`; the one kind is `angle`, as in `{name}: angle` (a state compared with its target modulo a turn)"),
+                ));
+            }
+            angles.push(name.clone());
+        }
+        list.push(name);
+        if content.is_empty() {
+            break;
+        }
+        content.parse::<Token![,]>()?;
+    }
+    Ok((list, angles))
 }
 
 /// `input { a, b: actuator(k = 10.0), .. }`.
@@ -182,6 +203,7 @@ impl Parse for PlantDef {
             name,
             params: Vec::new(),
             states: None,
+            angles: Vec::new(),
             inputs: None,
             actuators: Vec::new(),
             dynamics: None,
@@ -226,11 +248,12 @@ impl Parse for PlantDef {
                     def.actuators = actuators;
                 }
                 "state" => {
-                    let list = names(&body)?;
                     if def.states.is_some() {
                         return Err(duplicate_section(span, "state"));
                     }
+                    let (list, angles) = states(&body)?;
                     def.states = Some((span, list));
+                    def.angles = angles;
                 }
                 "dynamics" => {
                     if def.dynamics.is_some() {

@@ -421,6 +421,7 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
     let params_name = format_ident!("{}Params", name);
     let plant_name = name.to_string();
     let state_names = model.states.iter().map(|s| s.to_string());
+    let angles = &model.angles;
     let input_names = model.inputs.iter().map(|s| s.to_string());
 
     let mut equations: Vec<String> = vec![" Dynamics, as written:".into(), String::new()];
@@ -494,6 +495,7 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
             const STATE_NAMES: [&'static str; #n] = [#(#state_names),*];
             const INPUT_NAMES: [&'static str; #m] = [#(#input_names),*];
             const HAS_INPUT_PENALTY: bool = #has_gu;
+            const ANGLE_STATES: [bool; #n] = [#(#angles),*];
 
             #[inline]
 

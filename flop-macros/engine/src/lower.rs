@@ -28,6 +28,8 @@ pub struct Model {
     pub params: Vec<(Ident, f64)>,
     /// State names, in order.
     pub states: Vec<Ident>,
+    /// Whether each state is an angle (`theta: angle`), in state order.
+    pub angles: Vec<bool>,
     /// Input names, in order.
     pub inputs: Vec<Ident>,
     /// The expression graph.
@@ -1004,7 +1006,9 @@ pub fn lower(def: PlantDef, errors: &mut Vec<syn::Error>) -> Option<Model> {
         input_penalty_text: None,
     });
 
+    let angles = states.iter().map(|s| def.angles.contains(s)).collect();
     Some(Model {
+        angles,
         attrs: def.attrs,
         vis: def.vis,
         name: def.name,

@@ -1,7 +1,7 @@
 //! Cornering (thesis §3.4-3.5): the turning-radius strategy (eq 111-113), the track
 //! potential (eq 114), the grip limit (eq 115) and FLOP against LQR.
 
-use flop_runtime::riccati;
+use flop_runtime::lqr;
 use flop_runtime::{
     simulate, CostSpec, FlopController, FlopError, InputLinearisation, LinearFeedback, Plant,
     SMatrix, SVector, SimConfig, SimError, Trajectory,
@@ -79,14 +79,14 @@ pub fn run_flop(
     controller
         .set_input_limits(config.u_min, config.u_max)
         .map_err(at_start)?;
-    simulate(
+    Ok(simulate(
         &plant,
         &mut controller,
         x0,
         &cost,
         &SVector::zeros(),
         &config,
-    )
+    )?)
 }
 
 /// Steady cornering: the state and input that hold a circle of `radius` (m, > 0 turns
@@ -295,7 +295,7 @@ pub fn lqr(plant: &Bike, radius: f64, speed: f64) -> Result<LinearFeedback<N, M>
     let b_full = plant.input_matrix(&x_star);
     let a = SMatrix::<f64, 6, 6>::from_fn(|i, j| a_full[(BODY[i], BODY[j])]);
     let b = SMatrix::<f64, 6, M>::from_fn(|i, j| b_full[(BODY[i], j)]);
-    let (_, k_body, _) = riccati::lqr(&a, &b, &lqr_weights(plant, speed), &Bike::default_cost().r)?;
+    let k_body = lqr::lqr(&a, &b, &lqr_weights(plant, speed), &Bike::default_cost().r)?.k;
     let mut gain = SMatrix::<f64, M, N>::zeros();
     for (j, &state) in BODY.iter().enumerate() {
         gain.set_column(state, &k_body.column(j));
@@ -315,14 +315,14 @@ pub fn run_lqr(radius: f64, speed: f64) -> Result<Trajectory<N, M>, SimError> {
     let mut controller = lqr(&plant, radius, speed).map_err(at_start)?;
     let x0 = straight(&plant, START_SPEED).map_err(at_start)?;
     let u_ref = controller.u_target;
-    simulate(
+    Ok(simulate(
         &plant,
         &mut controller,
         x0,
         &Bike::default_cost(),
         &u_ref,
         &config(HORIZON),
-    )
+    )?)
 }
 
 /// Whether a run settled onto its turn: the mean radius within 5 % of `radius`, every

@@ -10,8 +10,8 @@ use flop_runtime::plant;
 
 use super::{straight_spin, MagicFormula};
 use flop_runtime::{
-    simulate, Controller, CostSpec, FlopController, FlopError, Plant, SVector, SimConfig, SimError,
-    Trajectory,
+    equilibrium, simulate, CostSpec, FlopError, Phase, PhaseError, Plant, SVector, Schedule,
+    SimConfig, SimError, Switch, Trajectory,
 };
 
 plant! {
@@ -137,30 +137,6 @@ pub fn cruise_cost(plant: &Cruise, speed: f64) -> Result<CostSpec<3, 2>, FlopErr
     Ok(cost)
 }
 
-/// A controller per phase: the first runs until the first later phase starts, each later
-/// one from its start time until the next one's. Non-empty by construction.
-pub struct Schedule<C> {
-    first: C,
-    later: Vec<(f64, C)>,
-}
-
-impl<C> Schedule<C> {
-    /// `first` from the start, then each of `later` from its start time (by increasing
-    /// start time).
-    pub fn new(first: C, later: Vec<(f64, C)>) -> Self {
-        Self { first, later }
-    }
-}
-
-impl<C: Controller<N, M>, const N: usize, const M: usize> Controller<N, M> for Schedule<C> {
-    fn control(&mut self, t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
-        match self.later.iter_mut().rev().find(|(start, _)| *start <= t) {
-            Some((_, phase)) => phase.control(t, x),
-            None => self.first.control(t, x),
-        }
-    }
-}
-
 /// How the torque limits are handled in a cruise run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Limits {
@@ -185,15 +161,18 @@ pub fn plant(limits: Limits) -> Cruise {
 
 /// The scenario: from the 10 m/s equilibrium, target 30 m/s, then 10 m/s from
 /// [`BRAKE_TIME`] on. Only [`Limits::Clipped`] saturates the torques.
-pub fn run(limits: Limits) -> Result<Trajectory<3, 2>, SimError> {
+pub fn run(limits: Limits) -> Result<Trajectory<3, 2>, RunError> {
     let plant = plant(limits);
-    let at = |t: f64| move |source| SimError::Controller { t, source };
-    let low = cruise_cost(&plant, LOW_SPEED).map_err(at(0.0))?;
-    let high = cruise_cost(&plant, HIGH_SPEED).map_err(at(0.0))?;
-    let accelerate = FlopController::new(plant, high).map_err(at(0.0))?;
-    let brake = FlopController::new(plant, low).map_err(at(BRAKE_TIME))?;
-    let u_low = *brake.target_input();
-    let mut schedule = Schedule::new(accelerate, vec![(BRAKE_TIME, brake)]);
+    let low = cruise_cost(&plant, LOW_SPEED)?;
+    let high = cruise_cost(&plant, HIGH_SPEED)?;
+    let u_low = equilibrium::target_input(&plant, &low.target)?.input;
+    let mut schedule = Schedule::new(
+        plant,
+        [
+            Phase::new("accelerate", high).until(Switch::AtTime(BRAKE_TIME)),
+            Phase::new("brake", low),
+        ],
+    )?;
     let mut config = SimConfig::new(HORIZON, STEP);
     config.control_period = CONTROL_PERIOD;
     if limits == Limits::Clipped {
@@ -201,7 +180,21 @@ pub fn run(limits: Limits) -> Result<Trajectory<3, 2>, SimError> {
         config.u_min = SVector::repeat(p.c_brake);
         config.u_max = SVector::repeat(p.c_drive);
     }
-    simulate(&plant, &mut schedule, low.target, &low, &u_low, &config)
+    Ok(simulate(&plant, &mut schedule, low.target, &low, &u_low, &config).map_err(|f| f.error)?)
+}
+
+/// Why a study of the car stopped.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// A controller, a schedule or a target could not be built.
+    #[error(transparent)]
+    SetUp(#[from] FlopError),
+    /// A phase of the schedule is refused.
+    #[error(transparent)]
+    Phases(#[from] PhaseError),
+    /// The simulation stopped.
+    #[error(transparent)]
+    Sim(#[from] SimError),
 }
 
 /// The figures of a cruise run.

@@ -1,0 +1,242 @@
+//! References that move: a target x_T(t) with its rate ẋ_T(t), followed by a FLOP
+//! controller with the feed-forward u = B⁺(ẋ_T − φ(x_T) − C) (`docs/theory.md` §16).
+//!
+//! - [`Waypoints`]: fixed targets in turn, the next one taken on arrival near the
+//!   current (monotone: it never goes back);
+//! - [`CubicBezier`]: a cubic Bézier curve in some of the states, sampled in time, with
+//!   the rates of those states (their velocities, when the plant has them) taken from
+//!   the curve's derivatives so that the reference is one the plant can follow;
+//! - [`Tracking`]: a FLOP controller and a reference, re-targeted every control period.
+//!
+//! Everything here is allocation-free and works without `std`.
+
+use nalgebra::SVector;
+
+use crate::angles;
+use crate::controller::{Controller, FlopController};
+use crate::error::FlopError;
+use crate::plant::Plant;
+
+/// A target that moves: its value and rate at a time, for a plant in a state.
+pub trait Reference<const N: usize> {
+    /// x_T(t) and ẋ_T(t) for the plant at `x` (a waypoint list advances on arrival).
+    fn sample(&mut self, t: f64, x: &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>);
+
+    /// The index of the current segment or waypoint (recorded by the simulator as the
+    /// phase).
+    fn index(&self) -> usize {
+        0
+    }
+}
+
+/// Fixed targets taken in turn: the reference is waypoint k (with rate 0) until the
+/// plant arrives within `radius` of it, |diag(weights) (x − x_k)|₂ ≤ radius (angle
+/// states modulo a turn), then waypoint k + 1. The last one is held.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Waypoints<const N: usize, const K: usize> {
+    points: [SVector<f64, N>; K],
+    radius: f64,
+    weights: SVector<f64, N>,
+    angles: [bool; N],
+    current: usize,
+}
+
+impl<const N: usize, const K: usize> Waypoints<N, K> {
+    /// The waypoints `points` (K ≥ 1), arrival within `radius` (≥ 0) of each in the
+    /// weighted distance (`weights` ≥ 0; 0 leaves a state out, such as a velocity that
+    /// need not be reached), with `angles` the plant's angle states
+    /// ([`Plant::ANGLE_STATES`]). `NonFiniteSetting` for non-finite or negative data, or
+    /// no waypoint.
+    pub fn new(
+        points: [SVector<f64, N>; K],
+        radius: f64,
+        weights: SVector<f64, N>,
+        angles: [bool; N],
+    ) -> Result<Self, FlopError> {
+        let finite = points.iter().all(|p| p.iter().all(|v| v.is_finite()));
+        let sound = radius.is_finite() && radius >= 0.0;
+        let weighted = weights.iter().all(|w| w.is_finite() && *w >= 0.0);
+        if K == 0 || !(finite && sound && weighted) {
+            return Err(FlopError::NonFiniteSetting {
+                what: "the waypoints (at least one, finite, with a finite radius and weights ≥ 0)",
+            });
+        }
+        Ok(Self {
+            points,
+            radius,
+            weights,
+            angles,
+            current: 0,
+        })
+    }
+
+    /// The waypoint being approached.
+    pub fn current(&self) -> &SVector<f64, N> {
+        &self.points[self.current]
+    }
+
+    /// Whether the last waypoint is being approached (or held).
+    pub fn on_last(&self) -> bool {
+        self.current + 1 == K
+    }
+
+    /// Whether `x` is within the arrival radius of waypoint `k`.
+    fn arrived(&self, k: usize, x: &SVector<f64, N>) -> bool {
+        angles::state_error(x, &self.points[k], &self.angles)
+            .component_mul(&self.weights)
+            .norm()
+            <= self.radius
+    }
+}
+
+impl<const N: usize, const K: usize> Reference<N> for Waypoints<N, K> {
+    fn sample(&mut self, _t: f64, x: &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>) {
+        while self.current + 1 < K && self.arrived(self.current, x) {
+            self.current += 1;
+        }
+        (self.points[self.current], SVector::zeros())
+    }
+
+    fn index(&self) -> usize {
+        self.current
+    }
+}
+
+/// A cubic Bézier curve through `K` of the states, traversed in `duration` seconds from
+/// `start`: with s = (t − start)/duration, the curve's point
+/// B(s) = (1−s)³P₀ + 3(1−s)²s P₁ + 3(1−s)s² P₂ + s³P₃ is the target of the states
+/// `positions`, B′(s)/duration their rate, and, when `velocities` names the states that
+/// are their derivatives, B′(s)/duration the target of those and B″(s)/duration² their
+/// rate. The other states keep the target of `base`, with rate 0. Before `start` the
+/// reference holds P₀ and after the end P₃, at rest (a velocity target of 0: choose
+/// P₂ = P₃ to arrive without a jump in it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CubicBezier<const N: usize, const K: usize> {
+    control: [SVector<f64, K>; 4],
+    start: f64,
+    duration: f64,
+    base: SVector<f64, N>,
+    positions: [usize; K],
+    velocities: Option<[usize; K]>,
+}
+
+impl<const N: usize, const K: usize> CubicBezier<N, K> {
+    /// The curve with control points `control` in the states `positions` (and their
+    /// velocities `velocities`, if the plant has them), from `start` for `duration`
+    /// seconds, the other states' targets from `base`. `NonFiniteSetting` for
+    /// non-finite data, a duration ≤ 0, or a state index beyond the plant's.
+    pub fn new(
+        control: [SVector<f64, K>; 4],
+        start: f64,
+        duration: f64,
+        base: SVector<f64, N>,
+        positions: [usize; K],
+        velocities: Option<[usize; K]>,
+    ) -> Result<Self, FlopError> {
+        let finite = control.iter().all(|p| p.iter().all(|v| v.is_finite()))
+            && base.iter().all(|v| v.is_finite())
+            && start.is_finite()
+            && duration.is_finite()
+            && duration > 0.0;
+        let in_range = positions
+            .iter()
+            .chain(velocities.iter().flatten())
+            .all(|&i| i < N);
+        if !(finite && in_range) {
+            return Err(FlopError::NonFiniteSetting {
+                what: "the Bézier curve (finite points, a duration > 0, state indices below N)",
+            });
+        }
+        Ok(Self {
+            control,
+            start,
+            duration,
+            base,
+            positions,
+            velocities,
+        })
+    }
+
+    /// B(s), B′(s) and B″(s) at s ∈ [0, 1].
+    pub fn curve(&self, s: f64) -> [SVector<f64, K>; 3] {
+        let [p0, p1, p2, p3] = self.control;
+        let r = 1.0 - s;
+        let point =
+            p0 * (r * r * r) + p1 * (3.0 * r * r * s) + p2 * (3.0 * r * s * s) + p3 * (s * s * s);
+        let slope = ((p1 - p0) * (r * r) + (p2 - p1) * (2.0 * r * s) + (p3 - p2) * (s * s)) * 3.0;
+        let bend = ((p2 - p1 * 2.0 + p0) * r + (p3 - p2 * 2.0 + p1) * s) * 6.0;
+        [point, slope, bend]
+    }
+}
+
+impl<const N: usize, const K: usize> Reference<N> for CubicBezier<N, K> {
+    fn sample(&mut self, t: f64, _x: &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>) {
+        let s = (t - self.start) / self.duration;
+        let moving = (0.0..=1.0).contains(&s);
+        let [point, slope, bend] = self.curve(s.clamp(0.0, 1.0));
+        let (speed, turn) = if moving {
+            (
+                slope / self.duration,
+                bend / (self.duration * self.duration),
+            )
+        } else {
+            (SVector::zeros(), SVector::zeros())
+        };
+        let mut target = self.base;
+        let mut rate = SVector::zeros();
+        for k in 0..K {
+            target[self.positions[k]] = point[k];
+            rate[self.positions[k]] = speed[k];
+            if let Some(v) = &self.velocities {
+                target[v[k]] = speed[k];
+                rate[v[k]] = turn[k];
+            }
+        }
+        (target, rate)
+    }
+
+    fn index(&self) -> usize {
+        0
+    }
+}
+
+/// A FLOP controller following a [`Reference`]: every control period the reference is
+/// sampled at (t, x) and the controller re-targeted with its feed-forward
+/// ([`FlopController::set_reference`]) before the step.
+#[derive(Clone, Debug)]
+pub struct Tracking<P, R, const N: usize, const M: usize> {
+    /// The controller.
+    pub flop: FlopController<P, N, M>,
+    /// The reference.
+    pub reference: R,
+    /// The last |B u_ff + φ(x_T) + C − ẋ_T|: how far the reference is from one the plant
+    /// can follow.
+    pub last_residual: f64,
+}
+
+impl<P: Plant<N, M>, R: Reference<N>, const N: usize, const M: usize> Tracking<P, R, N, M> {
+    /// `flop` following `reference`.
+    pub fn new(flop: FlopController<P, N, M>, reference: R) -> Self {
+        Self {
+            flop,
+            reference,
+            last_residual: 0.0,
+        }
+    }
+}
+
+impl<P: Plant<N, M>, R: Reference<N>, const N: usize, const M: usize> Controller<N, M>
+    for Tracking<P, R, N, M>
+{
+    type Error = FlopError;
+
+    fn control(&mut self, t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
+        let (target, rate) = self.reference.sample(t, x);
+        self.last_residual = self.flop.set_reference(target, rate)?;
+        self.flop.control(x)
+    }
+
+    fn phase(&self) -> usize {
+        self.reference.index()
+    }
+}

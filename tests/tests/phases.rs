@@ -1,0 +1,224 @@
+//! Phases (`flop_runtime::phases`): switching on time and on state, never back, a
+//! phase passed through when its exit holds on arrival, a phase with an invalid cost
+//! refused when the schedule is built, and the phase recorded with every sample.
+
+mod common;
+
+use common::lever::{Lever, LeverParams};
+use flop_runtime::{
+    plant, simulate, Controller, CostSpec, FlopController, FlopError, Phase, PhaseError, Plant,
+    SVector, Schedule, SimConfig, Switch,
+};
+
+plant! {
+    /// A cart on a rail: p̈ = f.
+    pub Cart {
+        params { drag: 0.0 }
+        state { p, v }
+        input { f }
+        dynamics { der(p) = v; der(v) = f - drag * v; }
+        cost { Q = diag(4.0, 1.0); R = diag(1.0); dtau = 0.5; }
+    }
+}
+
+fn cart_cost(target: f64) -> CostSpec<2, 1> {
+    let mut cost = Cart::default_cost();
+    cost.target = SVector::from([target, 0.0]);
+    cost
+}
+
+#[test]
+fn a_schedule_switches_on_time() {
+    let mut schedule = Schedule::new(
+        Cart::default(),
+        [
+            Phase::new("out", cart_cost(1.0)).until(Switch::AtTime(2.0)),
+            Phase::new("back", cart_cost(0.0)).until(Switch::AtTime(5.0)),
+            Phase::new("far", cart_cost(3.0)),
+        ],
+    )
+    .unwrap();
+    let x = SVector::from([0.5, 0.0]);
+    for (t, phase, target) in [
+        (0.0, 0, 1.0),
+        (1.99, 0, 1.0),
+        (2.0, 1, 0.0),
+        (4.9, 1, 0.0),
+        (5.0, 2, 3.0),
+        (1e3, 2, 3.0),
+    ] {
+        schedule.control(t, &x).unwrap();
+        assert_eq!(schedule.phase(), phase, "at t = {t}");
+        assert_eq!(schedule.controller().cost().target[0], target);
+    }
+    // Each phase's input is that of a controller built for its cost alone.
+    let mut alone = FlopController::new(Cart::default(), cart_cost(3.0)).unwrap();
+    assert_eq!(schedule.control(1e3, &x), alone.control(&x));
+    assert_eq!(schedule.entered_at(), 5.0);
+}
+
+#[test]
+fn a_schedule_switches_on_state_and_never_goes_back() {
+    let mut schedule = Schedule::new(
+        Cart::default(),
+        [
+            Phase::new("go", cart_cost(2.0)).until(Switch::StateAbove {
+                state: 0,
+                value: 1.5,
+            }),
+            Phase::new("return", cart_cost(-1.0)).until(Switch::StateBelow {
+                state: 0,
+                value: -0.5,
+            }),
+            Phase::new("home", cart_cost(0.0)),
+        ],
+    )
+    .unwrap();
+    let at = |p: f64| SVector::from([p, 0.0]);
+    let mut seen = Vec::new();
+    // The cart overshoots 1.5, comes back below it, goes on to -0.5, back up to 1.7:
+    // the phase index only ever rises.
+    for (k, p) in [0.0, 1.0, 1.6, 1.2, 0.0, -0.6, 1.7, 0.2]
+        .into_iter()
+        .enumerate()
+    {
+        schedule.control(k as f64, &at(p)).unwrap();
+        seen.push(schedule.phase());
+    }
+    assert_eq!(seen, [0, 0, 1, 1, 1, 2, 2, 2]);
+}
+
+#[test]
+fn a_phase_whose_exit_holds_on_arrival_is_passed_through() {
+    let mut schedule = Schedule::new(
+        Cart::default(),
+        [
+            Phase::new("a", cart_cost(1.0)).until(Switch::AtTime(1.0)),
+            Phase::new("b", cart_cost(2.0)).until(Switch::Near {
+                radius: 0.5,
+                weights: SVector::from([1.0, 0.0]),
+            }),
+            Phase::new("c", cart_cost(5.0)),
+        ],
+    )
+    .unwrap();
+    // At t = 1 the cart is already within 0.5 of b's target: straight to c.
+    schedule.control(1.0, &SVector::from([2.2, 3.0])).unwrap();
+    assert_eq!(schedule.phase(), 2);
+}
+
+#[test]
+fn a_schedule_with_an_invalid_phase_is_refused_when_built() {
+    let mut bad = cart_cost(1.0);
+    bad.dtau = -1.0;
+    let refused = Schedule::new(
+        Cart::default(),
+        [
+            Phase::new("fine", cart_cost(1.0)).until(Switch::AtTime(1.0)),
+            Phase::new("broken", bad),
+        ],
+    )
+    .unwrap_err();
+    assert_eq!(
+        refused,
+        PhaseError::Invalid {
+            index: 1,
+            name: "broken",
+            source: FlopError::InvalidDtau(-1.0)
+        }
+    );
+    assert!(
+        refused.to_string().contains("phase 1 (`broken`)"),
+        "{refused}"
+    );
+    // A switch that names a state the plant does not have.
+    let refused = Schedule::new(
+        Cart::default(),
+        [Phase::new("a", cart_cost(1.0)).until(Switch::StateAbove {
+            state: 7,
+            value: 0.0,
+        })],
+    )
+    .unwrap_err();
+    assert!(
+        matches!(refused, PhaseError::InvalidSwitch { index: 0, .. }),
+        "{refused}"
+    );
+    // A target no input holds, where the phase asks for the input that holds it; the
+    // same target with a given input is accepted.
+    let mut moving = cart_cost(1.0);
+    moving.target = SVector::from([0.0, 2.0]);
+    assert!(matches!(
+        Schedule::new(Cart::default(), [Phase::new("m", moving)]),
+        Err(PhaseError::Invalid {
+            source: FlopError::TargetNotEquilibrium { .. },
+            ..
+        })
+    ));
+    assert!(Schedule::new(
+        Cart::default(),
+        [Phase::new("m", moving).with_input(SVector::from([0.0]))]
+    )
+    .is_ok());
+}
+
+#[test]
+fn phases_set_their_parameters_on_entry() {
+    let light = LeverParams::default();
+    let heavy = LeverParams { m: 2.0, ..light };
+    let mut schedule = Schedule::new(
+        Lever::default(),
+        [
+            Phase::new("light", Lever::default_cost()).until(Switch::AtTime(1.0)),
+            Phase::new("heavy", Lever::default_cost()).with_params(heavy),
+        ],
+    )
+    .unwrap();
+    let x = SVector::from([0.3, 0.0]);
+    let mut fresh_light = FlopController::new(Lever::new(light), Lever::default_cost()).unwrap();
+    let mut fresh_heavy = FlopController::new(Lever::new(heavy), Lever::default_cost()).unwrap();
+    assert_eq!(schedule.control(0.0, &x), fresh_light.control(&x));
+    assert_eq!(schedule.control(1.0, &x), fresh_heavy.control(&x));
+    assert_eq!(schedule.controller().params().m, 2.0);
+}
+
+#[test]
+fn the_trajectory_records_the_phase_and_the_csv_carries_it() {
+    let mut schedule = Schedule::new(
+        Cart::default(),
+        [
+            Phase::new("out", cart_cost(1.0)).until(Switch::StateAbove {
+                state: 0,
+                value: 0.9,
+            }),
+            Phase::new("back", cart_cost(0.0)),
+        ],
+    )
+    .unwrap();
+    let cost = cart_cost(0.0);
+    let traj = simulate(
+        &Cart::default(),
+        &mut schedule,
+        SVector::zeros(),
+        &cost,
+        &SVector::zeros(),
+        &SimConfig {
+            control_period: 0.01,
+            ..SimConfig::new(40.0, 0.01)
+        },
+    )
+    .unwrap();
+    let switch = traj.phase.iter().position(|&p| p == 1).expect("switched");
+    assert!(traj.phase[..switch].iter().all(|&p| p == 0));
+    assert!(traj.phase[switch..].iter().all(|&p| p == 1));
+    // It switched at the first sample past 0.9 (the sample records the phase the
+    // controller was in after its step at that time).
+    assert!(traj.x[switch][0] >= 0.9 && traj.x[switch - 1][0] < 0.9);
+    assert!(traj.x.last().unwrap()[0].abs() < 0.05, "back home");
+    let mut csv = Vec::new();
+    traj.write_csv(&mut csv, &Cart::STATE_NAMES, &Cart::INPUT_NAMES)
+        .unwrap();
+    let csv = String::from_utf8(csv).unwrap();
+    assert!(csv.starts_with("t,p,v,f,J,phase\n"));
+    assert!(csv.lines().last().unwrap().ends_with(",1"));
+}

@@ -1,0 +1,228 @@
+//! References that move (`flop_runtime::reference`): the feed-forward of a moving
+//! target against the closed form on a linear plant, the quasi-static u_T beside it,
+//! waypoints taken on arrival, and a cubic Bézier the plant can follow.
+
+use flop_runtime::{
+    plant, simulate, CostSpec, CubicBezier, FlopController, InputLinearisation, Plant, Reference,
+    SVector, SimConfig, Supervised, Tracking, Waypoints,
+};
+use nalgebra::{Complex, Matrix2, Vector2};
+
+plant! {
+    /// The double integrator p̈ = f.
+    pub Cart {
+        state { p, v }
+        input { f }
+        dynamics { der(p) = v; der(v) = f; }
+        // K = (4, 4): p̈ + 4ṗ + 4p = 0, critically damped at 2 rad/s.
+        cost { Q = diag(16.0, 8.0); R = diag(1.0); dtau = 0.5; }
+    }
+}
+
+/// x_T(t) = (sin t, cos t): a reference the double integrator can follow, with
+/// ẋ_T = (cos t, −sin t) and feed-forward f = −sin t.
+fn sine(t: f64) -> (SVector<f64, 2>, SVector<f64, 2>) {
+    (
+        SVector::from([t.sin(), t.cos()]),
+        SVector::from([t.cos(), -t.sin()]),
+    )
+}
+
+/// The linear law's gain: u = u_T − K e with K = −R⁻¹Bᵀ(Aᵀ + G)⁻¹Q (eq 84 on a linear
+/// plant), and A − BK.
+fn closed_loop(cost: &CostSpec<2, 1>) -> Matrix2<f64> {
+    let a = Matrix2::new(0.0, 1.0, 0.0, 0.0);
+    let b = Vector2::new(0.0, 1.0);
+    let g = -Matrix2::identity() / cost.dtau;
+    let k = -(b.transpose() * (a.transpose() + g).try_inverse().unwrap() * cost.q) / cost.r[(0, 0)];
+    a - b * k
+}
+
+/// The tracking error x(t) − x_T(t) of `sine` from `x0` over 8 s, controlled every
+/// 0.1 ms, with the feed-forward or with the quasi-static u_T.
+type Errors = Vec<(f64, SVector<f64, 2>)>;
+
+/// Tracks `sine` (see [`Errors`]); also returns the largest error over the last 4 s.
+fn track(feed_forward: bool, x0: SVector<f64, 2>) -> (f64, Errors) {
+    let cost = Cart::default_cost();
+    let flop = FlopController::with_input_reference(
+        Cart::default(),
+        cost,
+        InputLinearisation::AtTarget,
+        SVector::zeros(),
+    )
+    .unwrap();
+    let mut law = Supervised::new(
+        flop,
+        |t: f64, _: &SVector<f64, 2>, flop: &mut FlopController<Cart, 2, 1>| {
+            let (target, rate) = sine(t);
+            if feed_forward {
+                let residual = flop.set_reference(target, rate)?;
+                assert!(
+                    residual < 1e-12,
+                    "the sine is a reference the plant can follow"
+                );
+                Ok(())
+            } else {
+                // Quasi-static: the target with its least-squares input, its rate
+                // ignored (here 0: no input cancels A x_T = (cos t, 0)).
+                flop.set_target_and_input(target, SVector::zeros())
+            }
+        },
+    );
+    let config = SimConfig::new(8.0, 1e-4);
+    let traj = simulate(
+        &Cart::default(),
+        &mut law,
+        x0,
+        &cost,
+        &SVector::zeros(),
+        &config,
+    )
+    .unwrap();
+    let errors: Errors = traj
+        .t
+        .iter()
+        .zip(&traj.x)
+        .map(|(t, x)| (*t, x - sine(*t).0))
+        .collect();
+    let late = errors
+        .iter()
+        .filter(|(t, _)| *t > 4.0)
+        .map(|(_, e)| e.amax())
+        .fold(0.0, f64::max);
+    (late, errors)
+}
+
+#[test]
+fn the_feed_forward_follows_a_moving_target_as_the_closed_form_says() {
+    // With u = u_ff − K e, ė = (A − BK) e exactly: e(t) = exp((A − BK) t) e(0).
+    let cost = Cart::default_cost();
+    let a_cl = closed_loop(&cost);
+    let x0 = SVector::from([0.5, 0.0]);
+    let (late, errors) = track(true, x0);
+    let e0 = Vector2::new(x0[0], x0[1] - 1.0);
+    let mut worst = 0.0f64;
+    for (t, e) in errors.iter().step_by(100) {
+        let exact = (a_cl * *t).exp() * e0;
+        worst = worst.max((Vector2::new(e[0], e[1]) - exact).amax());
+    }
+    println!("feed-forward: largest |e − e_closed form| {worst:e}, late |e| {late:e}");
+    // The zero-order hold of 0.1 ms is the only difference.
+    assert!(worst < 2e-4, "{worst:e}");
+    assert!(late < 1e-3, "the error decays: {late:e}");
+}
+
+#[test]
+fn a_quasi_static_target_lags_by_the_closed_forms_steady_state() {
+    // With u_T = 0, ė = (A − BK) e + (0, sin t): the periodic solution is
+    // e_ss(t) = Im[(iI − (A − BK))⁻¹ (0, 1) e^{it}].
+    let cost = Cart::default_cost();
+    let a_cl = closed_loop(&cost);
+    let i = Complex::new(0.0, 1.0);
+    let m = (Matrix2::identity().map(|v: f64| Complex::new(v, 0.0)) * i
+        - a_cl.map(|v| Complex::new(v, 0.0)))
+    .try_inverse()
+    .unwrap()
+        * Vector2::new(Complex::new(0.0, 0.0), Complex::new(1.0, 0.0));
+    let steady = |t: f64| {
+        let phase = Complex::new(t.cos(), t.sin());
+        Vector2::new((m[0] * phase).im, (m[1] * phase).im)
+    };
+    let (late, errors) = track(false, SVector::from([0.0, 1.0]));
+    let mut worst = 0.0f64;
+    for (t, e) in errors.iter().filter(|(t, _)| *t > 6.0).step_by(100) {
+        worst = worst.max((Vector2::new(e[0], e[1]) - steady(*t)).amax());
+    }
+    let amplitude = m.iter().map(|c| c.norm()).fold(0.0, f64::max);
+    println!("quasi-static: lag amplitude {amplitude:.4}, largest |e − e_ss| {worst:e}");
+    assert!(amplitude > 0.05, "a visible lag");
+    assert!(late > 0.5 * amplitude, "the lag is there: {late}");
+    assert!(worst < 1e-3 * amplitude.max(1.0), "{worst:e}");
+    // And the feed-forward removes it.
+    let (with_ff, _) = track(true, SVector::from([0.0, 1.0]));
+    assert!(with_ff < 1e-2 * late, "{with_ff:e} against {late:e}");
+}
+
+#[test]
+fn waypoints_are_taken_on_arrival_and_never_again() {
+    let points = [
+        SVector::from([1.0, 0.0]),
+        SVector::from([3.0, 0.0]),
+        SVector::from([-2.0, 0.0]),
+    ];
+    let mut waypoints =
+        Waypoints::new(points, 0.1, SVector::from([1.0, 0.0]), Cart::ANGLE_STATES).unwrap();
+    let mut at = |p: f64| {
+        let (target, rate) = waypoints.sample(0.0, &SVector::from([p, 5.0]));
+        assert_eq!(rate, SVector::<f64, 2>::zeros());
+        (target[0], waypoints.index())
+    };
+    assert_eq!(at(0.0), (1.0, 0));
+    assert_eq!(at(0.95), (3.0, 1), "arrived at the first (speed left out)");
+    assert_eq!(at(1.0), (3.0, 1), "never back");
+    assert_eq!(at(3.05), (-2.0, 2));
+    assert_eq!(at(-2.0), (-2.0, 2), "the last is held");
+    assert!(Waypoints::new(points, -1.0, SVector::zeros(), [false; 2]).is_err());
+    assert!(Waypoints::<2, 0>::new([], 1.0, SVector::zeros(), [false; 2]).is_err());
+}
+
+#[test]
+fn a_bezier_reference_is_consistent_and_followed() {
+    // P₁ = P₀ and P₂ = P₃: it starts and ends at rest, so the velocity target has no
+    // jump the plant could not follow.
+    let control = [
+        SVector::from([0.0]),
+        SVector::from([0.0]),
+        SVector::from([3.0]),
+        SVector::from([3.0]),
+    ];
+    let mut curve = CubicBezier::new(control, 1.0, 4.0, SVector::zeros(), [0], Some([1])).unwrap();
+    // Its rates are the derivatives of its values (central differences).
+    for t in [1.2, 2.0, 3.3, 4.7] {
+        let (x, rate) = curve.sample(t, &SVector::<f64, 2>::zeros());
+        let h = 1e-5;
+        let (ahead, _) = curve.sample(t + h, &SVector::zeros());
+        let (behind, _) = curve.sample(t - h, &SVector::zeros());
+        let numeric = (ahead - behind) / (2.0 * h);
+        assert!(
+            (numeric - rate).amax() < 1e-8,
+            "at {t}: {numeric} against {rate}"
+        );
+        // The velocity target is the position's rate: the plant can follow it exactly.
+        assert!((x[1] - rate[0]).abs() < 1e-15);
+    }
+    // Held at the ends, at rest.
+    assert_eq!(
+        curve.sample(0.0, &SVector::zeros()),
+        (SVector::zeros(), SVector::zeros())
+    );
+    assert_eq!(
+        curve.sample(9.0, &SVector::zeros()),
+        (SVector::from([3.0, 0.0]), SVector::zeros())
+    );
+    // Followed in closed loop from rest at its start: the feed-forward keeps the error
+    // small all along, and the controller's residual is 0.
+    let flop = FlopController::new(Cart::default(), Cart::default_cost()).unwrap();
+    let mut tracking = Tracking::new(flop, curve);
+    let traj = simulate(
+        &Cart::default(),
+        &mut tracking,
+        SVector::zeros(),
+        &Cart::default_cost(),
+        &SVector::zeros(),
+        &SimConfig::new(7.0, 1e-3),
+    )
+    .unwrap();
+    let mut reference = curve;
+    let worst = traj
+        .t
+        .iter()
+        .zip(&traj.x)
+        .map(|(t, x)| (x - reference.sample(*t, x).0).amax())
+        .fold(0.0, f64::max);
+    println!("Bézier tracking: largest error {worst:e}");
+    assert!(worst < 5e-3, "{worst:e}");
+    assert!(tracking.last_residual < 1e-12);
+    assert!((traj.x.last().unwrap()[0] - 3.0).abs() < 1e-3);
+}
