@@ -52,8 +52,9 @@ fn wrap_far(angle: f64) -> f64 {
 }
 
 /// `x` with each angle state (`angles[i]`) moved to within half a turn of `target`:
-/// x̃_i = x_T,i + wrap(x_i − x_T,i). The other states are unchanged. With no angle
-/// states (a constant all-false `angles`) this is the identity and compiles away.
+/// x̃_i = x_T,i + wrap(x_i − x_T,i). An angle already within half a turn, and every
+/// other state, is returned bit for bit. With no angle states (a constant all-false
+/// `angles`) this is the identity and compiles away; each angle costs two compares.
 #[inline]
 pub fn near_target<const N: usize>(
     x: &SVector<f64, N>,
@@ -63,10 +64,30 @@ pub fn near_target<const N: usize>(
     let mut out = *x;
     for i in 0..N {
         if angles[i] {
-            out[i] = target[i] + wrap_angle(x[i] - target[i]);
+            let error = x[i] - target[i];
+            if !(-PI..PI).contains(&error) {
+                out[i] = target[i] + wrap_far(error);
+            }
         }
     }
     out
+}
+
+/// Whether every angle state of `x` is within half a turn of its target
+/// (x_i − x_T,i ∈ [−π, π)), so that [`near_target`] would return `x` itself. Branch-free:
+/// the compares are and-ed without early exits.
+#[inline]
+// `&` on the two compares, not `contains`' `&&`: no branch per angle.
+#[allow(clippy::manual_range_contains)]
+pub fn within_half_turn<const N: usize>(
+    x: &SVector<f64, N>,
+    target: &SVector<f64, N>,
+    angles: &[bool; N],
+) -> bool {
+    (0..N).fold(true, |ok, i| {
+        let error = x[i] - target[i];
+        ok & (!angles[i] | ((error >= -PI) & (error < PI)))
+    })
 }
 
 /// x − x_T with each angle state's difference wrapped into [−π, π).
@@ -133,5 +154,8 @@ mod tests {
         assert!((near[1] - 0.6).abs() < 1e-12);
         assert_eq!((near[0], near[2]), (10.0, -3.0));
         assert_eq!(near_target(&x, &target, &[false; 3]), x);
+        assert!(!within_half_turn(&x, &target, &angles));
+        assert!(within_half_turn(&near, &target, &angles));
+        assert!(within_half_turn(&x, &target, &[false; 3]));
     }
 }

@@ -30,6 +30,10 @@ extern crate self as flop_runtime;
 #[doc = include_str!("../../docs/dsl.md")]
 pub mod dsl {}
 
+#[cfg(feature = "std")]
+#[doc = include_str!("../../docs/running.md")]
+pub mod running {}
+
 pub mod angles;
 pub mod controller;
 pub mod equilibrium;

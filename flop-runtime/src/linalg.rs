@@ -316,7 +316,8 @@ pub fn min_norm_solve<const R: usize, const C: usize>(
     all_finite(&u).then_some(u)
 }
 
-#[cfg(test)]
+// The oracles are nalgebra's dynamically sized decompositions: with `std` only.
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
 

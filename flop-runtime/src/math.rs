@@ -115,9 +115,16 @@ impl Real for f64 {
 
 #[cfg(test)]
 mod tests {
+    // The test harness links `std` even when the crate is built without it; its
+    // inherent `f64` methods are then the reference `x.sin()` finds.
+    extern crate std;
+
     use super::Real;
 
-    /// The trait's functions (what a build without `std` uses) against `std`'s.
+    /// The trait's functions against `std`'s. Built without `std` (`cargo test -p
+    /// flop-runtime --no-default-features --features libm --lib`, as CI runs it), the
+    /// trait's are libm's, which this compares with the platform's; with `std` both
+    /// sides are `std`'s.
     #[test]
     fn the_trait_agrees_with_std() {
         for &x in &[-2.5f64, -0.3, 0.0, -0.0, 0.7, 1.9, 3.0] {

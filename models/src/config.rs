@@ -197,6 +197,14 @@ impl Scenario {
                         format!("must be a finite number > 0, found {x}"),
                     ));
                 }
+                // G = −I/Δτ: a subnormal Δτ would make it infinite.
+                if key == "dtau" && !(1.0 / x).is_finite() {
+                    return Err(err(
+                        v.span(),
+                        key,
+                        format!("must be a number whose 1/dtau is finite (above about 5.6e-309), found {x:e}"),
+                    ));
+                }
             }
         }
         if let Some(v) = &parsed.horizon {

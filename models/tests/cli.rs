@@ -135,6 +135,13 @@ fn bad_configs_are_reported_with_file_line_and_key_and_write_nothing() {
         ),
         ("length", "q = [1.0, 2.0]\n", 1, "q", "needs 1 entries"),
         ("dtau", "\n\ndtau = -0.1\n", 3, "dtau", "> 0"),
+        (
+            "tiny_dtau",
+            "dtau = 1e-310\n",
+            1,
+            "dtau",
+            "1/dtau is finite",
+        ),
         ("weight", "r = [-1.0]\n", 1, "r", "≥ 0"),
         (
             "period",

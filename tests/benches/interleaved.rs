@@ -121,6 +121,13 @@ fn cartpole(rounds: usize) {
     let shift = Shift::new(shared.g);
     let xs = states(STATES);
     let mut eq84 = FlopController::new(plant, cost).expect("controller");
+    let (mut retarget, mut moving, mut heavier, mut obstacle, mut recost) = (
+        eq84.clone(),
+        eq84.clone(),
+        eq84.clone(),
+        eq84.clone(),
+        eq84.clone(),
+    );
     let mut eq97 = FlopController::new(plant, CartPole::default_cost()).expect("controller");
     // The swing-up study's LQR (the energy method's catch): what a linear feedback costs.
     let mut lqr = lqr_design(&plant, &catch_cost())
@@ -183,6 +190,64 @@ fn cartpole(rounds: usize) {
         (
             "simulation step, RK4",
             Box::new(|| sum(&mut |x| step(&plant, Integrator::Rk4, 1e-3, x, &u, &|_| 0.0).0[1])),
+        ),
+        // The changes while running, one per state, each between two values so that
+        // every call does its work: what a moving target, a moving obstacle, a mass that
+        // burns off or a new phase costs beside a step.
+        (
+            "set_target (u_T, B, 𝒜 re-made)",
+            Box::new(|| {
+                sum(&mut |x| {
+                    retarget
+                        .set_target(SVector::from([x[0], 0.0, 0.0, 0.0]))
+                        .unwrap();
+                    retarget.target_input()[0]
+                })
+            }),
+        ),
+        (
+            "set_reference (moving target, feed-forward)",
+            Box::new(|| {
+                sum(&mut |x| {
+                    moving
+                        .set_reference(
+                            SVector::from([x[0], 0.0, x[2], 0.0]),
+                            SVector::from([x[2], 0.0, 0.0, 0.0]),
+                        )
+                        .unwrap()
+                })
+            }),
+        ),
+        (
+            "set_params, m_cart (dynamics: re-made)",
+            Box::new(|| {
+                sum(&mut |x| {
+                    heavier
+                        .update_params(|p| p.m_cart = 1.0 + 0.1 * x[0].abs())
+                        .unwrap();
+                    heavier.target_input()[0]
+                })
+            }),
+        ),
+        (
+            "set_params, k1 (penalty only: copied)",
+            Box::new(|| {
+                sum(&mut |x| {
+                    obstacle.update_params(|p| p.k1 = 80.0 + x[0]).unwrap();
+                    obstacle.params().k1
+                })
+            }),
+        ),
+        (
+            "set_cost (checks, R⁻¹, u_T, B, 𝒜)",
+            Box::new(|| {
+                sum(&mut |x| {
+                    let mut c = cost;
+                    c.q[(0, 0)] = 10.0 + x[0].abs();
+                    recost.set_cost(c).unwrap();
+                    recost.g()[(0, 0)]
+                })
+            }),
         ),
     ];
     let mut samples = interleave(&mut variants, rounds, STATES);

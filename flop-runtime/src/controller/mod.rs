@@ -1,18 +1,18 @@
 //! The FLOP feedback laws, in tracking form, with h(x)·u linearised as in eq 93:
 //! B = h(x_T), 𝒜 = ∂(h(x)u)/∂x at (x_T, u_T), Φ̃ = Φ + 𝒜, u_T = −B⁺ (φ(x_T) + C).
 //!
-//! - eq 84 ([`plain`]): u = u_T + R⁻¹ Bᵀ λ,  (Φ̃(x)ᵀ + G) λ = Q (x − x_T) + γ(x),
+//! - eq 84 (`plain`): u = u_T + R⁻¹ Bᵀ λ,  (Φ̃(x)ᵀ + G) λ = Q (x − x_T) + γ(x),
 //!   G = −I/Δτ;
-//! - eq 97 ([`weighted`]), when S ≠ 0: ½(ẋ − ẋ_T)ᵀS(ẋ − ẋ_T) with ẋ = d(x) + B u,
+//! - eq 97 (`weighted`), when S ≠ 0: ½(ẋ − ẋ_T)ᵀS(ẋ − ẋ_T) with ẋ = d(x) + B u,
 //!   d = φ(x) + 𝒜 (x − x_T) + C, adds BᵀS (ẋ − ẋ_T) to the stationarity in u and
 //!   Φ̃ᵀ S (ẋ − ẋ_T) to the costate equation;
-//! - eq 108-110 ([`input_penalty`]), when the plant has g(u): λ as in eq 84, then u
+//! - eq 108-110 (`input_penalty`), when the plant has g(u): λ as in eq 84, then u
 //!   from R (u − u_T) + ∇g(u) − Bᵀλ = 0 by a safeguarded Newton iteration.
 //!
-//! The rooms: [`setup`] holds what the cost, the target and the plant's parameters
-//! determine, rebuilt by the run-time changes of [`changes`] (target, reference,
-//! parameters, cost); [`linearisation`] is the per-step linearisation of h(x)·u;
-//! [`costate`] is the one guarded costate solve (the plant's planned elimination when
+//! The rooms: `setup` holds what the cost, the target and the plant's parameters
+//! determine, rebuilt by the run-time changes of `changes` (target, reference,
+//! parameters, cost); `linearisation` is the per-step linearisation of h(x)·u;
+//! `costate` is the one guarded costate solve (the plant's planned elimination when
 //! its pivots are sound, else the pivoted solve, which also diagnoses a non-finite
 //! model). The derivations, and the signs the thesis gets wrong, are in
 //! `docs/theory.md`.

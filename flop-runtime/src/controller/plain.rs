@@ -16,7 +16,9 @@ use crate::plant::Plant;
 impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// Eq 84 with a fixed B and 𝒜 = 0: the fused evaluation, the plant's planned
     /// elimination, u formed from the λ entries that reach it, nothing else. Kept apart
-    /// from the other laws so that it inlines into the caller's loop.
+    /// from the other laws so that it inlines into the caller's loop. A state whose
+    /// angles are within half a turn of their target (the common case: two compares
+    /// per angle) is evaluated where it is; another is moved there first, out of line.
     #[inline]
     pub(super) fn plain_fixed_step(
         &mut self,
@@ -25,11 +27,31 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         if !linalg::all_finite(x) {
             return Err(non_finite_state(x));
         }
-        let x = angles::near_target(x, &self.cost.target, &P::ANGLE_STATES);
+        if !angles::within_half_turn(x, &self.cost.target, &P::ANGLE_STATES) {
+            return self.plain_fixed_step_turned(x);
+        }
+        self.plain_fixed_step_at(x)
+    }
+
+    /// [`Self::plain_fixed_step`] for a state with an angle more than half a turn from
+    /// its target.
+    #[cold]
+    #[inline(never)]
+    fn plain_fixed_step_turned(
+        &mut self,
+        x: &SVector<f64, N>,
+    ) -> Result<SVector<f64, M>, FlopError> {
+        let near = angles::near_target(x, &self.cost.target, &P::ANGLE_STATES);
+        self.plain_fixed_step_at(&near)
+    }
+
+    /// The hot path at a finite `x` whose angles are near the target.
+    #[inline(always)]
+    fn plain_fixed_step_at(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
         let planned = match (self.tuning.g_shift, P::STRUCTURED_SOLVE) {
             (Some(_), true) => {
-                let eval = self.plant.fused(&x);
-                let rhs = self.rhs(&x, &eval.penalty_gradient);
+                let eval = self.plant.fused(x);
+                let rhs = self.rhs(x, &eval.penalty_gradient);
                 self.planned_shifted(&eval.phi_jacobian, &rhs)
             }
             _ => None,
@@ -42,17 +64,19 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
             planned,
             |lambda| self.input_from_costate(lambda),
             linalg::all_finite,
-            || self.pivoted_fixed_step(&x),
+            || self.pivoted_fixed_step(x),
         )?;
         Ok(self.keep(u))
     }
 
-    /// The hot path's fallback, by the pivoted solve from a fresh evaluation at `x`.
-    /// Out of line on purpose: the planned path then keeps nothing alive for it (the
-    /// fused evaluation is recomputed here, on the rare step whose planned elimination
-    /// was refused), which spared that path its spills to the stack.
+    /// The hot path's fallback, by the pivoted solve from a fresh evaluation at the
+    /// measured `x` (its angle states moved near the target again here). Out of line on
+    /// purpose: the planned path then keeps nothing alive for it (the fused evaluation
+    /// is recomputed here, on the rare step whose planned elimination was refused),
+    /// which spared that path its spills to the stack.
     #[inline(never)]
     fn pivoted_fixed_step(&self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
+        let x = &angles::near_target(x, &self.cost.target, &P::ANGLE_STATES);
         let lin = self.linearised(x);
         let rhs = self.rhs(x, &lin.eval.penalty_gradient);
         let lambda = self.pivoted(lin.phi.transpose() + self.tuning.g, rhs, &lin)?;

@@ -79,7 +79,8 @@ pub fn hand_written(s: &Shared, x: &SVector<f64, 4>) -> Option<f64> {
         return None;
     }
     let p = &s.params;
-    let (theta, v, omega) = (x[1], x[2], x[3]);
+    // θ measured modulo a turn (an angle state), as the generated step measures it.
+    let (theta, v, omega) = (flop_runtime::angles::wrap_angle(x[1]), x[2], x[3]);
     let (sn, cs) = theta.sin_cos();
     let den = p.m_cart + p.m_pole * sn * sn;
     let inv_den = 1.0 / den;
