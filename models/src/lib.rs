@@ -10,6 +10,7 @@ pub mod car;
 pub mod cartpole;
 pub mod cartpole_cli;
 pub mod config;
+pub mod expand;
 pub mod output;
 pub mod plot;
 pub mod scalar;

@@ -428,3 +428,60 @@ fn a_closed_stdout_ends_flop_quietly() {
     // It printed into a closed pipe: the quiet exit of 128 + SIGPIPE.
     assert_eq!(out.status.code(), Some(141), "{err}");
 }
+
+#[test]
+fn expand_prints_the_plants_of_a_users_file() {
+    let dir = scratch("expand_file");
+    let file = dir.join("my_plant.rs");
+    std::fs::write(
+        &file,
+        "use flop_runtime::plant;\n\
+         plant! { pub Mine { state { x } input { u } dynamics { der(x) = -x + u; } \
+         cost { Q = diag(1.0); R = diag(1.0); dtau = 0.5; } } }\n\
+         mod more { flop_runtime::plant! { Other { state { y } input { v } \
+         dynamics { der(y) = v; } cost { Q = diag(1.0); R = diag(1.0); dtau = 0.5; } } } }\n",
+    )
+    .unwrap();
+    let path = file.to_str().unwrap();
+    let out = flop(&["expand", "--file", path]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let s = text(&out.stdout);
+    assert!(
+        s.contains("impl ::flop_runtime::Plant<1, 1> for Mine"),
+        "{s}"
+    );
+    assert!(
+        s.contains("impl ::flop_runtime::Plant<1, 1> for Other"),
+        "{s}"
+    );
+    // One plant by name; an unknown name lists the plants.
+    let out = flop(&["expand", "--file", path, "Other"]);
+    assert!(out.status.success());
+    assert!(!text(&out.stdout).contains("for Mine"));
+    let out = flop(&["expand", "--file", path, "Nope"]);
+    assert!(!out.status.success());
+    assert!(
+        text(&out.stderr).contains("`Mine`, `Other`"),
+        "{}",
+        text(&out.stderr)
+    );
+    // A plant with a mistake: its error, at its line and column.
+    let bad = dir.join("bad.rs");
+    std::fs::write(
+        &bad,
+        "flop_runtime::plant! {\n    P {\n        state { x }\n        input { u }\n        dynamics { der(x) = y; }\n        cost { Q = diag(1.0); R = diag(1.0); dtau = 0.5; }\n    }\n}\n",
+    )
+    .unwrap();
+    let out = flop(&["expand", "--file", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let e = text(&out.stderr);
+    assert!(
+        e.contains("unknown name `y`") && e.contains("line 5, column 29"),
+        "{e}"
+    );
+    // No file, not Rust, no plant: clear errors.
+    let out = flop(&["expand", "--file", dir.join("missing.rs").to_str().unwrap()]);
+    assert!(!out.status.success() && text(&out.stderr).contains("missing.rs"));
+    let out = flop(&["expand"]);
+    assert!(!out.status.success() && text(&out.stderr).contains("--file"));
+}

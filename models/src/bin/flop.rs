@@ -8,6 +8,7 @@
 //! flop sweep MODEL [--runs 1000] [--seed 0] [--config FILE.toml] [--out DIR]
 //! flop tune MODEL [--scenario NAME] [--config FILE.toml] [--iterations 40] [--out DIR]
 //! flop expand cartpole|scalar|cruise|bike
+//! flop expand --file src/my_plant.rs [PLANT]
 //! ```
 
 use std::path::PathBuf;
@@ -104,10 +105,16 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
-    /// Print the code `plant!` generates for a model, formatted.
+    /// Print the code `plant!` generates, formatted: for a model of this project, or
+    /// for the plants of any Rust source file (`--file`).
     Expand {
-        /// The model (see `flop list`).
-        model: String,
+        /// The model (see `flop list`); with `--file`, the plant to print (all when
+        /// omitted).
+        model: Option<String>,
+        /// A Rust source file holding `plant! { .. }` invocations (anywhere: at the top,
+        /// in modules, in functions).
+        #[arg(long)]
+        file: Option<PathBuf>,
     },
 }
 
@@ -188,19 +195,26 @@ fn list() {
     }
 }
 
-fn expand(model: &str) -> Result<(), String> {
-    let m = find(model)?;
-    let file = syn::parse_file(m.source).map_err(|e| e.to_string())?;
-    for item in file.items {
-        if let syn::Item::Macro(mac) = item {
-            if mac.mac.path.is_ident("plant") {
-                let out = flop_engine::expand(mac.mac.tokens);
-                let code: syn::File = syn::parse2(out).map_err(|e| e.to_string())?;
-                print!("{}", prettyplease::unparse(&code));
-            }
+fn expand(model: Option<&str>, file: Option<&PathBuf>) -> Result<(), String> {
+    let code = match (file, model) {
+        (Some(path), name) => {
+            let source =
+                std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            models::expand::expand_source(&source, name)
+                .map_err(|e| format!("{}: {e}", path.display()))?
         }
+        (None, Some(model)) => models::expand::expand_source(find(model)?.source, None)?,
+        (None, None) => {
+            return Err("`flop expand` takes a model (`flop list`) or `--file PATH [PLANT]`".into())
+        }
+    };
+    // A closed pipe (`flop expand … | head`) ends the output quietly.
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(code.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.to_string()),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// What to do with a scenario.
@@ -348,7 +362,7 @@ fn main() -> ExitCode {
             false,
             Action::Tune { iterations },
         ),
-        Command::Expand { model } => expand(&model),
+        Command::Expand { model, file } => expand(model.as_deref(), file.as_ref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
