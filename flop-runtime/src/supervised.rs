@@ -31,7 +31,7 @@ use crate::controller::Controller;
 /// let flop = FlopController::new(Cart::default(), Cart::default_cost()).unwrap();
 /// // The obstacle moves with t: a parameter only the penalty reads, so moving it
 /// // costs nothing beyond the next step.
-/// let mut moving = Supervised::new(flop, |t: f64, _x: &SVector<f64, 2>, flop: &mut FlopController<Cart, 2, 1>| {
+/// let mut moving = Supervised::new(flop, |t, _x, flop| {
 ///     flop.update_params(|p| p.x_obs = 5.0 - t)
 /// });
 /// let u = moving.control(2.0, &SVector::from([1.0, 0.0])).unwrap();
@@ -46,8 +46,14 @@ pub struct Supervised<C, F> {
 }
 
 impl<C, F> Supervised<C, F> {
-    /// `inner` with the supervisor `supervise`.
-    pub fn new(inner: C, supervise: F) -> Self {
+    /// `inner` with the supervisor `supervise`. (The bounds are those of the
+    /// [`Controller`] impl, stated here so that the closure's argument types are
+    /// inferred.)
+    pub fn new<const N: usize, const M: usize>(inner: C, supervise: F) -> Self
+    where
+        C: Controller<N, M>,
+        F: FnMut(f64, &SVector<f64, N>, &mut C) -> Result<(), C::Error>,
+    {
         Self { inner, supervise }
     }
 }

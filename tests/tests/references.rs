@@ -52,24 +52,21 @@ fn track(feed_forward: bool, x0: SVector<f64, 2>) -> (f64, Errors) {
         SVector::zeros(),
     )
     .unwrap();
-    let mut law = Supervised::new(
-        flop,
-        |t: f64, _: &SVector<f64, 2>, flop: &mut FlopController<Cart, 2, 1>| {
-            let (target, rate) = sine(t);
-            if feed_forward {
-                let residual = flop.set_reference(target, rate)?;
-                assert!(
-                    residual < 1e-12,
-                    "the sine is a reference the plant can follow"
-                );
-                Ok(())
-            } else {
-                // Quasi-static: the target with its least-squares input, its rate
-                // ignored (here 0: no input cancels A x_T = (cos t, 0)).
-                flop.set_target_and_input(target, SVector::zeros())
-            }
-        },
-    );
+    let mut law = Supervised::new(flop, |t, _, flop| {
+        let (target, rate) = sine(t);
+        if feed_forward {
+            let residual = flop.set_reference(target, rate)?;
+            assert!(
+                residual < 1e-12,
+                "the sine is a reference the plant can follow"
+            );
+            Ok(())
+        } else {
+            // Quasi-static: the target with its least-squares input, its rate
+            // ignored (here 0: no input cancels A x_T = (cos t, 0)).
+            flop.set_target_and_input(target, SVector::zeros())
+        }
+    });
     let config = SimConfig::new(8.0, 1e-4);
     let traj = simulate(
         &Cart::default(),

@@ -96,19 +96,16 @@ pub fn moving_obstacle(sensing: bool) -> Result<(Trajectory<4, 2>, Passage), Run
     let plant = Rover::default();
     let cost = Rover::default_cost();
     let flop = FlopController::new(plant, cost)?;
-    let mut rover = Supervised::new(
-        flop,
-        |t: f64, _x: &SVector<f64, 4>, flop: &mut FlopController<Rover, 4, 2>| {
-            if !sensing {
-                return Ok(());
-            }
-            let (x_obs, y_obs) = obstacle_at(t);
-            flop.update_params(|p| {
-                p.x_obs = x_obs;
-                p.y_obs = y_obs;
-            })
-        },
-    );
+    let mut rover = Supervised::new(flop, |t, _x, flop| {
+        if !sensing {
+            return Ok(());
+        }
+        let (x_obs, y_obs) = obstacle_at(t);
+        flop.update_params(|p| {
+            p.x_obs = x_obs;
+            p.y_obs = y_obs;
+        })
+    });
     let mut config = SimConfig::new(30.0, 1e-3);
     config.control_period = 1e-2;
     config.u_min = SVector::repeat(-5.0);
