@@ -94,8 +94,10 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     }
 
     /// The linearisation the law uses at `x` (B, A and d of [`LocalModel`]): fixed at
-    /// the target, or re-made from the current state and the last input.
+    /// the target, or re-made from the current state and the last input; at `x` with its
+    /// angle states within half a turn of the target, as the law evaluates it.
     pub fn local_model(&self, x: &SVector<f64, N>) -> LocalModel<N, M> {
+        let x = &crate::angles::near_target(x, &self.cost.target, &P::ANGLE_STATES);
         let drift = self.plant.drift(x);
         let (b, a) = match self.linearisation {
             InputLinearisation::EveryStep => (
