@@ -66,6 +66,28 @@ fn chain(n: usize) -> TokenStream {
     src.parse().expect("synthetic plant tokenises")
 }
 
+/// A synthetic plant whose rate is one sum of `terms` distinct terms,
+/// `c_j * (a_j * x + v).sin()`: the compile-time trend in the size of one equation (its
+/// Jacobian row is another sum of as many terms).
+fn sum(terms: usize) -> TokenStream {
+    let body: Vec<String> = (1..=terms)
+        .map(|j| {
+            let c = j as f64 / terms as f64;
+            let a = 1.0 + j as f64 / 64.0;
+            format!("{c:?} * ({a:?} * x + v).sin()")
+        })
+        .collect();
+    let src = format!(
+        "Sum{terms} {{ state {{ x, v }} input {{ u }} dynamics {{ der(x) = v; der(v) = {} + u; }} \
+         cost {{ Q = diag(1.0, 1.0); R = diag(1.0); dtau = 0.1; }} }}",
+        body.join(" + ")
+    );
+    src.parse().expect("synthetic plant tokenises")
+}
+
+/// The sizes of the `sum` family: the compile-time trend to 5,000 terms.
+pub const SUM_TERMS: [usize; 6] = [250, 500, 1_000, 2_000, 3_000, 5_000];
+
 /// Every plant, in the order of the tables.
 pub fn plants() -> Vec<Source> {
     let mut out = Vec::new();
@@ -95,6 +117,9 @@ pub fn plants() -> Vec<Source> {
     }
     for n in [2, 4, 8, 13, 16, 24] {
         push(format!("chain{n}"), chain(n));
+    }
+    for terms in SUM_TERMS {
+        push(format!("sum{terms}"), sum(terms));
     }
     out
 }

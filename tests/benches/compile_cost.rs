@@ -1,8 +1,8 @@
 //! What a plant costs to compile, in a crate that holds it and nothing else.
 //!
-//! For each plant (the models', the 13-state rigid body of `tests/tests/common/rigid_body.rs`
-//! and the synthetic chains of `codegen.rs`) this writes a probe crate under
-//! `target/compile-probe/`: the plant, and a `main` that runs its controller and one
+//! For each plant (the models', the 13-state rigid body of `tests/tests/common/rigid_body.rs`,
+//! the synthetic chains of `codegen.rs` and its sums of up to 5,000 terms) this writes a
+//! probe crate under `target/compile-probe/`: the plant, and a `main` that runs its controller and one
 //! simulation, so that the generated code is monomorphised into the controller and the
 //! simulator as in a user's program. It builds each probe once (the dependencies are
 //! shared and built once), then times three rebuilds of the probe crate alone after
@@ -10,7 +10,8 @@
 //! prints the medians.
 //!
 //! `cargo bench -p tests --bench compile_cost` (a few minutes; offline, from the
-//! workspace's lock file).
+//! workspace's lock file); `FLOP_PROBES=sum` measures the plants whose label starts so,
+//! and `FLOP_PROBE_RUNTIME=path/to/flop-runtime` builds against another checkout.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -97,10 +98,27 @@ fn rebuild(dir: &Path, target: &Path, release: bool) -> Result<f64, String> {
     Ok(times[1])
 }
 
+/// The lines of a failed build's output that say why (rustc's own crash report is long).
+fn summary(stderr: &str) -> String {
+    let why: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.contains("error") || l.contains("overflow") || l.contains("SIGSEGV"))
+        .take(4)
+        .collect();
+    if why.is_empty() {
+        stderr.lines().take(4).collect::<Vec<_>>().join(" | ")
+    } else {
+        why.join(" | ")
+    }
+}
+
 fn main() {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let workspace = workspace.canonicalize().expect("workspace root");
-    let runtime = workspace.join("flop-runtime");
+    // `FLOP_PROBE_RUNTIME=/elsewhere/flop-runtime` builds the probes against another
+    // checkout's runtime and macro (a before/after comparison of the engine).
+    let runtime = std::env::var_os("FLOP_PROBE_RUNTIME")
+        .map_or_else(|| workspace.join("flop-runtime"), PathBuf::from);
     let root = workspace.join("target/compile-probe");
     let target = root.join("target");
     std::fs::create_dir_all(&root).expect("probe root");
@@ -110,7 +128,16 @@ fn main() {
         "{:<12} {:>3} {:>3} {:>12} {:>12}",
         "plant", "n", "m", "debug [s]", "release [s]"
     );
+    // `FLOP_PROBES=sum,cartpole` measures only the plants whose label starts so.
+    let only: Option<Vec<String>> = std::env::var("FLOP_PROBES")
+        .ok()
+        .map(|v| v.split(',').map(str::to_string).collect());
     for plant in sources::plants() {
+        if let Some(only) = &only {
+            if !only.iter().any(|p| plant.label.starts_with(p.as_str())) {
+                continue;
+            }
+        }
         let crate_name = format!("probe_{}", plant.label);
         let main = probe_main(
             &plant.type_name,
@@ -127,7 +154,7 @@ fn main() {
                 "{:<12} {:>3} {:>3} {:>12.2} {:>12.2}",
                 plant.label, plant.n, plant.m, debug, release
             ),
-            Err(e) => println!("{:<12} failed: {e}", plant.label),
+            Err(e) => println!("{:<12} failed: {}", plant.label, summary(&e)),
         }
     }
 }

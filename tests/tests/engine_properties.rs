@@ -4,42 +4,11 @@
 //! compared with num-dual's on the same tree.
 
 use flop_engine::graph::Var;
+use flop_engine::ops::{Form, BINARY, SPECIAL, UNARY};
 use num_dual::{gradient, hessian, Dual2SVec64, DualNum, DualSVec64};
 use proptest::prelude::*;
 use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
 use std::cell::Cell;
-
-#[derive(Clone, Copy, Debug)]
-enum Un {
-    Neg,
-    Sin,
-    Cos,
-    Tan,
-    Asin,
-    Acos,
-    Atan,
-    Sinh,
-    Cosh,
-    Tanh,
-    Exp,
-    Ln,
-    Sqrt,
-    Abs,
-    Signum,
-}
-
-#[derive(Clone, Copy, Debug)]
-enum Bin {
-    Add,
-    Sub,
-    Mul,
-    Div,
-    Powf,
-    Atan2,
-    Hypot,
-    Min,
-    Max,
-}
 
 #[derive(Clone, Copy, Debug)]
 enum Cmp {
@@ -47,35 +16,57 @@ enum Cmp {
     Ge,
 }
 
-/// An expression over three variables, as the test sees it.
+/// An expression over three variables, as the test sees it. Operators are named as in
+/// the engine's table (`flop_engine::ops`), so that every operator the engine has is
+/// generated, and one without an oracle here fails the test.
 #[derive(Clone, Debug)]
 enum E {
     Const(f64),
     Var(usize),
-    Un(Un, Box<E>),
-    Bin(Bin, Box<E>, Box<E>),
+    /// A unary operator of the table: `neg` or a function.
+    Un(&'static str, Box<E>),
+    /// A binary operator of the table (`add` .. `hypot`), or `min` or `max`.
+    Bin(&'static str, Box<E>, Box<E>),
     Powi(Box<E>, i32),
     If(Cmp, Box<E>, Box<E>, Box<E>, Box<E>),
 }
 
+fn un(name: &'static str, a: E) -> E {
+    E::Un(name, Box::new(a))
+}
+
+fn bin(name: &'static str, a: E, b: E) -> E {
+    E::Bin(name, Box::new(a), Box::new(b))
+}
+
 fn hypot(a: E, b: f64) -> E {
-    E::Bin(Bin::Hypot, Box::new(a), Box::new(E::Const(b)))
+    bin("hypot", a, E::Const(b))
+}
+
+/// The unary operators of the engine's table.
+fn unary_names() -> Vec<&'static str> {
+    UNARY.iter().map(|r| r.name).collect()
+}
+
+/// The binary operators of the engine's table, and `min` and `max`.
+fn binary_names() -> Vec<&'static str> {
+    BINARY
+        .iter()
+        .map(|r| r.name)
+        .chain(SPECIAL.iter().map(|r| r.name).filter(|&n| n != "powi"))
+        .collect()
 }
 
 /// Keeps arguments inside the functions' domains, so that most cases are defined:
 /// the guards are ordinary tree nodes, so both sides see the same expression.
-fn guarded(op: Un, a: E) -> E {
+fn guarded(op: &'static str, a: E) -> E {
     let a = match op {
-        Un::Asin | Un::Acos => E::Bin(
-            Bin::Mul,
-            Box::new(E::Const(0.9)),
-            Box::new(E::Un(Un::Tanh, Box::new(a))),
-        ),
-        Un::Ln | Un::Sqrt => hypot(a, 0.5),
-        Un::Tan => E::Un(Un::Tanh, Box::new(a)),
+        "asin" | "acos" => bin("mul", E::Const(0.9), un("tanh", a)),
+        "ln" | "sqrt" => hypot(a, 0.5),
+        "tan" => un("tanh", a),
         _ => a,
     };
-    E::Un(op, Box::new(a))
+    un(op, a)
 }
 
 fn expr() -> impl Strategy<Value = E> {
@@ -86,40 +77,17 @@ fn expr() -> impl Strategy<Value = E> {
         (0usize..3).prop_map(E::Var),
     ];
     leaf.prop_recursive(5, 48, 4, |inner| {
-        let un = prop_oneof![
-            Just(Un::Neg),
-            Just(Un::Sin),
-            Just(Un::Cos),
-            Just(Un::Tan),
-            Just(Un::Asin),
-            Just(Un::Acos),
-            Just(Un::Atan),
-            Just(Un::Sinh),
-            Just(Un::Cosh),
-            Just(Un::Tanh),
-            Just(Un::Exp),
-            Just(Un::Ln),
-            Just(Un::Sqrt),
-            Just(Un::Abs),
-            Just(Un::Signum),
-        ];
-        let bin = prop_oneof![
-            Just(Bin::Add),
-            Just(Bin::Sub),
-            Just(Bin::Mul),
-            Just(Bin::Div),
-            Just(Bin::Powf),
-            Just(Bin::Atan2),
-            Just(Bin::Hypot),
-            Just(Bin::Min),
-            Just(Bin::Max),
-        ];
         prop_oneof![
-            (un, inner.clone()).prop_map(|(op, a)| guarded(op, a)),
-            (bin, inner.clone(), inner.clone()).prop_map(|(op, a, b)| match op {
-                Bin::Powf => E::Bin(op, Box::new(hypot(a, 0.5)), Box::new(b)),
-                _ => E::Bin(op, Box::new(a), Box::new(b)),
-            }),
+            (prop::sample::select(unary_names()), inner.clone()).prop_map(|(op, a)| guarded(op, a)),
+            (
+                prop::sample::select(binary_names()),
+                inner.clone(),
+                inner.clone()
+            )
+                .prop_map(|(op, a, b)| match op {
+                    "powf" => bin(op, hypot(a, 0.5), b),
+                    _ => bin(op, a, b),
+                }),
             (inner.clone(), -3i32..=4).prop_map(|(a, n)| E::Powi(Box::new(a), n)),
             (
                 prop_oneof![Just(Cmp::Lt), Just(Cmp::Ge)],
@@ -139,6 +107,16 @@ fn expr() -> impl Strategy<Value = E> {
     })
 }
 
+/// How the table writes operator `name`: its form, `Method` for `min` and `max`.
+fn form(name: &str) -> Form {
+    UNARY
+        .iter()
+        .find(|r| r.name == name)
+        .map(|r| r.form)
+        .or_else(|| BINARY.iter().find(|r| r.name == name).map(|r| r.form))
+        .unwrap_or(Form::Method)
+}
+
 /// The tree as DSL text, over the given variable names, in both spellings the DSL
 /// accepts (method and free function) depending on depth parity.
 fn render(e: &E, vars: &[&str; 3], depth: usize) -> String {
@@ -146,28 +124,15 @@ fn render(e: &E, vars: &[&str; 3], depth: usize) -> String {
     match e {
         E::Const(v) => format!("({v:?})"),
         E::Var(i) => vars[*i].to_string(),
-        E::Un(Un::Neg, a) => format!("(-{})", r(a)),
-        E::Un(op, a) => {
-            let name = format!("{op:?}").to_lowercase();
-            if depth.is_multiple_of(2) {
-                format!("{}.{name}()", r(a))
-            } else {
-                format!("{name}({})", r(a))
-            }
-        }
-        E::Bin(op, a, b) => match op {
-            Bin::Add => format!("({} + {})", r(a), r(b)),
-            Bin::Sub => format!("({} - {})", r(a), r(b)),
-            Bin::Mul => format!("({} * {})", r(a), r(b)),
-            Bin::Div => format!("({} / {})", r(a), r(b)),
-            _ => {
-                let name = format!("{op:?}").to_lowercase();
-                if depth.is_multiple_of(2) {
-                    format!("{}.{name}({})", r(a), r(b))
-                } else {
-                    format!("{name}({}, {})", r(a), r(b))
-                }
-            }
+        E::Un(name, a) => match form(name) {
+            Form::Prefix(c) => format!("({c}{})", r(a)),
+            _ if depth.is_multiple_of(2) => format!("{}.{name}()", r(a)),
+            _ => format!("{name}({})", r(a)),
+        },
+        E::Bin(name, a, b) => match form(name) {
+            Form::Infix(c, _) => format!("({} {c} {})", r(a), r(b)),
+            _ if depth.is_multiple_of(2) => format!("{}.{name}({})", r(a), r(b)),
+            _ => format!("{name}({}, {})", r(a), r(b)),
         },
         E::Powi(a, n) => format!("{}.powi({n})", r(a)),
         E::If(c, a, b, t, o) => {
@@ -248,6 +213,85 @@ fn note<D: DualNum<Primitive = f64> + Copy + Magnitude>(v: D) -> D {
     v
 }
 
+/// num-dual's value of unary operator `name`, with f64 semantics at the kinks; `None`
+/// for an operator this test has no oracle for.
+fn unary_oracle<D: DualNum<Primitive = f64> + Copy>(name: &str, a: D) -> Option<D> {
+    Some(match name {
+        "neg" => -a,
+        "sin" => a.sin(),
+        "cos" => a.cos(),
+        "tan" => a.tan(),
+        "asin" => a.asin(),
+        "acos" => a.acos(),
+        "atan" => a.atan(),
+        "sinh" => a.sinh(),
+        "cosh" => a.cosh(),
+        // num-dual's tanh is sinh/cosh, whose derivative cancels catastrophically in
+        // the tails (and overflows past |a| ≈ 710); there 1 − 2/(e^{2a} + 1) is
+        // accurate, but it loses the value near 0.
+        "tanh" if a.re().abs() > 1.0 => D::from(1.0) - (D::from(2.0) / ((a * 2.0).exp() + 1.0)),
+        "tanh" => a.tanh(),
+        "exp" => a.exp(),
+        "ln" => a.ln(),
+        "sqrt" => a.sqrt(),
+        "abs" => {
+            if a.re() < 0.0 {
+                -a
+            } else {
+                a
+            }
+        }
+        "signum" => D::from(if a.re() < 0.0 { -1.0 } else { 1.0 }),
+        _ => return None,
+    })
+}
+
+/// num-dual's value of binary operator `name`; `None` for an operator this test has
+/// no oracle for.
+fn binary_oracle<D: DualNum<Primitive = f64> + Copy>(name: &str, a: D, b: D) -> Option<D> {
+    Some(match name {
+        "add" => a + b,
+        "sub" => a - b,
+        "mul" => a * b,
+        "div" => a / b,
+        "powf" => a.powd(b),
+        // num-dual's atan2 loses the second derivative near the axes (at
+        // atan2(−0.125, 1.08e-4) its f'' is off by 2e-10 relative). The same function
+        // through a ratio of magnitude ≤ 1 is accurate everywhere:
+        "atan2" => {
+            let (y, x) = (a, b);
+            let pi = std::f64::consts::PI;
+            if x.re().abs() >= y.re().abs() {
+                let base = (y / x).atan();
+                match (x.re() < 0.0, y.re() < 0.0) {
+                    (false, _) => base,
+                    (true, false) => base + pi,
+                    (true, true) => base - pi,
+                }
+            } else {
+                let half = if y.re() < 0.0 { -pi / 2.0 } else { pi / 2.0 };
+                -(x / y).atan() + half
+            }
+        }
+        "hypot" => (a * a + b * b).sqrt(),
+        "min" => {
+            if a.re() < b.re() {
+                a
+            } else {
+                b
+            }
+        }
+        "max" => {
+            if a.re() > b.re() {
+                a
+            } else {
+                b
+            }
+        }
+        _ => return None,
+    })
+}
+
 /// The tree evaluated over any dual number, with f64 semantics for the kinks.
 fn eval<D: DualNum<Primitive = f64> + Copy + Magnitude>(e: &E, x: &[D; 3]) -> D {
     let v = match e {
@@ -255,86 +299,19 @@ fn eval<D: DualNum<Primitive = f64> + Copy + Magnitude>(e: &E, x: &[D; 3]) -> D 
         E::Var(i) => x[*i],
         E::Un(op, a) => {
             let a = eval(a, x);
-            match op {
-                Un::Neg => -a,
-                Un::Sin => a.sin(),
-                Un::Cos => a.cos(),
-                Un::Tan => a.tan(),
-                Un::Asin => a.asin(),
-                Un::Acos => a.acos(),
-                Un::Atan => a.atan(),
-                Un::Sinh => a.sinh(),
-                Un::Cosh => a.cosh(),
-                // num-dual's tanh is sinh/cosh, whose derivative cancels
-                // catastrophically in the tails (and overflows past |a| ≈ 710); there
-                // 1 − 2/(e^{2a} + 1) is accurate, but it loses the value near 0.
-                Un::Tanh if a.re().abs() > 1.0 => {
-                    D::from(1.0) - (D::from(2.0) / ((a * 2.0).exp() + 1.0))
-                }
-                Un::Tanh => a.tanh(),
-                Un::Exp => a.exp(),
-                Un::Ln => a.ln(),
-                Un::Sqrt => a.sqrt(),
-                Un::Abs => {
-                    if a.re() < 0.0 {
-                        -a
-                    } else {
-                        a
-                    }
-                }
-                Un::Signum => D::from(if a.re() < 0.0 { -1.0 } else { 1.0 }),
-            }
+            unary_oracle(op, a).unwrap_or_else(|| panic!("no num-dual oracle for `{op}`"))
         }
         E::Bin(op, a, b) => {
             let (a, b) = (eval(a, x), eval(b, x));
             // The quotient rule's terms are not nodes of the tree: note their size, the
             // scale of the cancellation in (a'b − ab')/b².
-            let terms = match op {
-                Bin::Div => a.magnitude() * b.magnitude() / (b.re() * b.re()),
-                Bin::Atan2 => a.magnitude() * b.magnitude() / (a.re() * a.re() + b.re() * b.re()),
+            let terms = match *op {
+                "div" => a.magnitude() * b.magnitude() / (b.re() * b.re()),
+                "atan2" => a.magnitude() * b.magnitude() / (a.re() * a.re() + b.re() * b.re()),
                 _ => 0.0,
             };
             SCALE.with(|s| s.set(s.get().max(terms)));
-            match op {
-                Bin::Add => a + b,
-                Bin::Sub => a - b,
-                Bin::Mul => a * b,
-                Bin::Div => a / b,
-                Bin::Powf => a.powd(b),
-                // num-dual's atan2 loses the second derivative near the axes (at
-                // atan2(−0.125, 1.08e-4) its f'' is off by 2e-10 relative). The same
-                // function through a ratio of magnitude ≤ 1 is accurate everywhere:
-                Bin::Atan2 => {
-                    let (y, x) = (a, b);
-                    let pi = std::f64::consts::PI;
-                    if x.re().abs() >= y.re().abs() {
-                        let base = (y / x).atan();
-                        match (x.re() < 0.0, y.re() < 0.0) {
-                            (false, _) => base,
-                            (true, false) => base + pi,
-                            (true, true) => base - pi,
-                        }
-                    } else {
-                        let half = if y.re() < 0.0 { -pi / 2.0 } else { pi / 2.0 };
-                        -(x / y).atan() + half
-                    }
-                }
-                Bin::Hypot => (a * a + b * b).sqrt(),
-                Bin::Min => {
-                    if a.re() < b.re() {
-                        a
-                    } else {
-                        b
-                    }
-                }
-                Bin::Max => {
-                    if a.re() > b.re() {
-                        a
-                    } else {
-                        b
-                    }
-                }
-            }
+            binary_oracle(op, a, b).unwrap_or_else(|| panic!("no num-dual oracle for `{op}`"))
         }
         E::Powi(a, n) => {
             let a = eval(a, x);
@@ -455,6 +432,10 @@ fn engine_derivatives_match_num_dual() {
     let config = ProptestConfig {
         cases: cases(),
         max_global_rejects: 1_000_000,
+        // A failure is printed as its tree and point, to be added to `REGRESSIONS`
+        // below: proptest's own regression file is not read by a runner without a
+        // source file, so it is not written either.
+        failure_persistence: None,
         ..ProptestConfig::default()
     };
     // A fixed seed: CI must not depend on luck. Set FLOP_PROPTEST_CASES higher locally
@@ -470,4 +451,109 @@ fn engine_derivatives_match_num_dual() {
         cases(),
         WORST.with(Cell::get)
     );
+}
+
+/// The engine's value, first and second derivative of `e` along variable `k` at `p`,
+/// read from the penalty g(x), its gradient and the Hessian of g(u) of `plant_text`.
+fn engine_along(e: &E, p: [f64; 3], k: usize) -> [f64; 3] {
+    let Ok(analysis) = flop_engine::analyse(plant_text(e).parse().expect("lexes")) else {
+        panic!("the plant lowers");
+    };
+    let env = |var: Var| match var {
+        Var::State(i) | Var::Input(i) => p[i],
+        Var::Param(_) => f64::NAN,
+    };
+    let g = &analysis.model.graph;
+    let d = &analysis.derived;
+    [
+        g.eval(&[analysis.model.cost.penalty], &env)[0],
+        g.eval(&d.gamma, &env)[k],
+        g.eval(&d.gu_hess[k], &env)[k],
+    ]
+}
+
+/// The cases the random search once shrank failures to, kept until now in a
+/// `proptest-regressions` file that no runner read (a runner without a source file
+/// reads none). Each is outside the scale the random comparison accepts (a quotient
+/// near 0, intermediates past 1e3), so each is checked here against its value and
+/// derivatives computed to 50 digits (mpmath, `diff(f, x, k)`, rounded to f64), to the
+/// accuracy its
+/// conditioning allows: `tolerance` on |engine − exact| / max(1, |exact|).
+#[test]
+fn cases_the_search_once_failed_on_pass() {
+    let x = |i| E::Var(i);
+    let cases = [
+        // x / tan(tanh(x)) near 0, where the quotient rule's terms cancel (f ≈ 1 +
+        // x⁴/15): the engine's f'' is the difference of terms ≈ 2.
+        (
+            bin("div", x(0), un("tan", un("tanh", x(0)))),
+            [0.016280276844023354, 0.0, 0.0],
+            0,
+            [
+                1.0000000046829283,
+                1.1505262603900193e-6,
+                0.0002119911028751969,
+            ],
+            1e-11,
+        ),
+        // tan(tanh(w)), w = x⁻³ ≈ −25: tanh w is −1 to the last bit, its derivatives
+        // ≈ 1e-19 (the engine's 1 − tanh² w is 0 there).
+        (
+            un("tan", un("tanh", E::Powi(Box::new(x(0)), -3))),
+            [-0.3409329151083198, 0.0, 0.0],
+            0,
+            [
+                -1.5574077246549023,
+                -3.671971941841209e-19,
+                1.587621565113003e-16,
+            ],
+            1e-12,
+        ),
+        // cos(y⁻³) at y = −0.193: f'' ≈ 1.2e4, from terms of 4.7e6.
+        (
+            un("cos", E::Powi(Box::new(x(1)), -3)),
+            [0.0, -0.19267150049951723, 0.0],
+            1,
+            [-0.012128732140915558, -2176.804317678017, 12288.13903227936],
+            1e-11,
+        ),
+    ];
+    for (e, p, k, exact, tolerance) in cases {
+        assert!(
+            matches!(check_case(&e, p), Err(TestCaseError::Reject(_))),
+            "in the compared scale now: compare it with num-dual instead"
+        );
+        let got = engine_along(&e, p, k);
+        for (g, x) in got.iter().zip(exact) {
+            let error = (g - x).abs() / x.abs().max(1.0);
+            println!(
+                "{}: {g:e} vs {x:e}, {error:e}",
+                render(&e, &["x0", "x1", "x2"], 0)
+            );
+            assert!(error <= tolerance, "{got:?} vs {exact:?}");
+        }
+    }
+}
+
+/// Every operator of the engine's table is generated above; each must have an oracle.
+#[test]
+fn every_operator_of_the_table_has_an_oracle() {
+    let a = DualSVec64::<3>::from_re(0.3);
+    let b = DualSVec64::<3>::from_re(0.7);
+    for name in unary_names() {
+        assert!(unary_oracle(name, a).is_some(), "no oracle for `{name}`");
+    }
+    for name in binary_names() {
+        assert!(
+            binary_oracle(name, a, b).is_some(),
+            "no oracle for `{name}`"
+        );
+    }
+    let listed: Vec<&str> = flop_engine::ops::functions().map(|f| f.name).collect();
+    for name in listed {
+        assert!(
+            name == "powi" || unary_names().contains(&name) || binary_names().contains(&name),
+            "`{name}` is not generated"
+        );
+    }
 }

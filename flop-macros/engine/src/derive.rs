@@ -7,6 +7,7 @@
 use std::collections::HashMap;
 
 use crate::diff::tangents;
+use crate::errors::Ctxt;
 use crate::graph::{Binary, Graph, Id, Node, Unary, Var};
 use crate::lower::Model;
 
@@ -119,9 +120,9 @@ fn nonaffine_term(model: &mut Model, root: Id, j: usize) -> Option<proc_macro2::
     None
 }
 
-/// Derives everything from the model; errors (inputs that enter nonlinearly) are
-/// appended to `errors`.
-pub fn derive(model: &mut Model, errors: &mut Vec<syn::Error>) -> Derived {
+/// Derives everything from the model; errors (inputs that enter nonlinearly) go to
+/// `cx`.
+pub fn derive(model: &mut Model, cx: &mut Ctxt) -> Derived {
     let n = model.states.len();
     let m = model.inputs.len();
     let state_vars: Vec<Var> = (0..n).map(Var::State).collect();
@@ -136,7 +137,7 @@ pub fn derive(model: &mut Model, errors: &mut Vec<syn::Error>) -> Derived {
                 let term = nonaffine_term(model, f[i], j)
                     .unwrap_or_else(|| model.equation_spans[i].clone());
                 let (u, s) = (&model.inputs[j], &model.states[i]);
-                errors.push(syn::Error::new_spanned(
+                cx.error_at(
                     term,
                     format!(
                         "the input `{u}` enters `der({s})` nonlinearly here; FLOP needs plants affine in their \
@@ -144,7 +145,7 @@ pub fn derive(model: &mut Model, errors: &mut Vec<syn::Error>) -> Derived {
                          it an actuator, `input {{ {u}: actuator(k = 10.0) }}`, which makes it a state driven \
                          by a new input `{u}_cmd` (thesis eq 85-89)"
                     ),
-                ));
+                );
             }
         }
     }

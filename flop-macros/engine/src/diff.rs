@@ -5,9 +5,10 @@
 //! rule, through the simplifying constructors of [`Graph`]. This is exactly what a
 //! dual-number library does at run time (`num-dual`'s `DualVec`), but run once, at
 //! compile time, on expressions: zero tangents are known structurally and vanish, and
-//! equal tangent expressions share one node with everything else.
+//! equal tangent expressions share one node with everything else. The rule of each
+//! function is its row of [`crate::ops`]; powers and selections are handled here.
 
-use crate::graph::{Binary, Graph, Id, Node, Unary, Var};
+use crate::graph::{Graph, Id, Node, Var};
 
 /// The tangents of `roots` with respect to `seeds`: `result[r][s]` is
 /// ∂ `roots[r]` / ∂ `seeds[s]` as a node of `graph`.
@@ -52,12 +53,16 @@ pub fn tangents(graph: &mut Graph, roots: &[Id], seeds: &[Var]) -> Vec<Vec<Id>> 
                 }
                 Node::Unary(op, a) => {
                     let da = get(&tangent, a, s);
-                    unary_tangent(graph, op, id, a, da)
+                    if da == zero {
+                        zero
+                    } else {
+                        (op.rule().tangent)(graph, a, id, da)
+                    }
                 }
                 Node::Binary(op, a, b) => {
                     let da = get(&tangent, a, s);
                     let db = get(&tangent, b, s);
-                    binary_tangent(graph, op, id, a, b, da, db)
+                    (op.rule().tangent)(graph, a, b, id, da, db)
                 }
                 Node::Powi(a, n) => {
                     let da = get(&tangent, a, s);
@@ -93,118 +98,10 @@ pub fn tangents(graph: &mut Graph, roots: &[Id], seeds: &[Var]) -> Vec<Vec<Id>> 
         .collect()
 }
 
-/// d(op(a)) given da; `this` is the node op(a) itself, reused where the derivative
-/// contains the function's own value (exp, tan, tanh, sqrt).
-fn unary_tangent(g: &mut Graph, op: Unary, this: Id, a: Id, da: Id) -> Id {
-    if g.as_const(da) == Some(0.0) {
-        return da;
-    }
-    let one = g.constant(1.0);
-    let factor = match op {
-        Unary::Neg => return g.neg(da),
-        Unary::Sin => g.unary(Unary::Cos, a),
-        Unary::Cos => {
-            let s = g.unary(Unary::Sin, a);
-            g.neg(s)
-        }
-        // d tan a = (1 + tan² a) da
-        Unary::Tan => {
-            let t2 = g.powi(this, 2);
-            g.add(one, t2)
-        }
-        // d asin a = da / sqrt(1 − a²)
-        Unary::Asin | Unary::Acos => {
-            let a2 = g.powi(a, 2);
-            let r = g.sub(one, a2);
-            let s = g.unary(Unary::Sqrt, r);
-            let q = g.div(da, s);
-            return if op == Unary::Asin { q } else { g.neg(q) };
-        }
-        // d atan a = da / (1 + a²)
-        Unary::Atan => {
-            let a2 = g.powi(a, 2);
-            let r = g.add(one, a2);
-            return g.div(da, r);
-        }
-        Unary::Sinh => g.unary(Unary::Cosh, a),
-        Unary::Cosh => g.unary(Unary::Sinh, a),
-        // d tanh a = (1 − tanh² a) da
-        Unary::Tanh => {
-            let t2 = g.powi(this, 2);
-            g.sub(one, t2)
-        }
-        Unary::Exp => this,
-        Unary::Ln => return g.div(da, a),
-        // d sqrt a = da / (2 sqrt a)
-        Unary::Sqrt => {
-            let two = g.constant(2.0);
-            let d = g.mul(two, this);
-            return g.div(da, d);
-        }
-        Unary::Abs => g.unary(Unary::Signum, a),
-        Unary::Signum => return g.constant(0.0),
-    };
-    g.mul(factor, da)
-}
-
-/// d(op(a, b)) given da and db; `this` is the node op(a, b) itself.
-fn binary_tangent(g: &mut Graph, op: Binary, this: Id, a: Id, b: Id, da: Id, db: Id) -> Id {
-    let zero = g.constant(0.0);
-    match op {
-        Binary::Add => g.add(da, db),
-        Binary::Sub => g.sub(da, db),
-        Binary::Mul => {
-            let l = g.mul(da, b);
-            let r = g.mul(a, db);
-            g.add(l, r)
-        }
-        // d(a/b) = (da − (a/b) db) / b
-        Binary::Div => {
-            let r = g.mul(this, db);
-            let n = g.sub(da, r);
-            g.div(n, b)
-        }
-        Binary::Powf => {
-            if db == zero {
-                // d(a^b) = b a^(b−1) da for constant b; valid for a ≤ 0 too.
-                let one = g.constant(1.0);
-                let bm1 = g.sub(b, one);
-                let p = g.binary(Binary::Powf, a, bm1);
-                let f = g.mul(b, p);
-                g.mul(f, da)
-            } else {
-                // d(a^b) = a^b (b da / a + ln a db)
-                let l = g.unary(Unary::Ln, a);
-                let r = g.mul(l, db);
-                let q = g.mul(b, da);
-                let q = g.div(q, a);
-                let s = g.add(q, r);
-                g.mul(this, s)
-            }
-        }
-        // d atan2(y, x) = (x dy − y dx) / (x² + y²)
-        Binary::Atan2 => {
-            let l = g.mul(b, da);
-            let r = g.mul(a, db);
-            let n = g.sub(l, r);
-            let y2 = g.powi(a, 2);
-            let x2 = g.powi(b, 2);
-            let d = g.add(y2, x2);
-            g.div(n, d)
-        }
-        // d hypot(a, b) = (a da + b db) / hypot(a, b)
-        Binary::Hypot => {
-            let l = g.mul(a, da);
-            let r = g.mul(b, db);
-            let n = g.add(l, r);
-            g.div(n, this)
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::graph::Unary;
 
     #[test]
     fn derivative_of_product_of_sin() {

@@ -9,32 +9,27 @@
 
 use std::collections::{HashMap, HashSet};
 
-use proc_macro2::{Ident, Literal, TokenStream};
+use proc_macro2::{Ident, Literal, Punct, Spacing, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::derive::Derived;
-use crate::graph::{Binary, Cmp, Id, Node, Unary, Var};
+use crate::graph::{Cmp, Id, Node, Var};
 use crate::lower::Model;
-use crate::reciprocal::share_reciprocals;
+use crate::ops::{Form, Prec};
+use crate::plan::{BodyPlan, Plan};
 
 /// Names the generated functions use for their own arguments and results.
 const INTERNAL: &[&str] = &["state", "input", "out", "self", "Self"];
 
-/// Operator precedence of an emitted expression, loosest first.
-#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-enum Prec {
-    Sum,
-    Product,
-    Prefix,
-    Atom,
-}
-
 /// One function body being emitted.
 struct Body<'a> {
     model: &'a Model,
+    /// Names the plan gave to nodes of this body, beside the model's hints.
+    plan_names: &'a HashMap<Id, String>,
     /// The local variable of each declared name: the name itself, or with `_`
     /// appended when it is one of the generated code's own names.
     locals: HashMap<Var, String>,
+    /// The locals' names, for the search of free names.
+    local_names: HashSet<String>,
     /// Names a temporary must not take: the generated code's own, the locals, and the
     /// user's `let` names.
     reserved: HashSet<String>,
@@ -44,7 +39,7 @@ struct Body<'a> {
 }
 
 impl<'a> Body<'a> {
-    fn new(model: &'a Model) -> Self {
+    fn new(model: &'a Model, plan_names: &'a HashMap<Id, String>) -> Self {
         let declared: HashSet<String> = model
             .states
             .iter()
@@ -69,12 +64,16 @@ impl<'a> Body<'a> {
             }
             locals.insert(v, name);
         }
+        let local_names: HashSet<String> = locals.values().cloned().collect();
         let mut reserved: HashSet<String> = INTERNAL.iter().map(|s| s.to_string()).collect();
-        reserved.extend(locals.values().cloned());
+        reserved.extend(local_names.iter().cloned());
         reserved.extend(model.hints.values().cloned());
+        reserved.extend(plan_names.values().cloned());
         Body {
             model,
+            plan_names,
             locals,
+            local_names,
             reserved,
             names: HashMap::new(),
             used: HashSet::new(),
@@ -84,9 +83,9 @@ impl<'a> Body<'a> {
 
     /// A name for a new temporary: the user's hint when it is free, else a numbered one.
     fn fresh(&mut self, hint: Option<&str>) -> Ident {
-        let locals: HashSet<&String> = self.locals.values().collect();
+        let locals = &self.local_names;
         let free = |c: &str, used: &HashSet<String>| {
-            !used.contains(c) && !INTERNAL.contains(&c) && !locals.contains(&c.to_string())
+            !used.contains(c) && !INTERNAL.contains(&c) && !locals.contains(c)
         };
         let chosen = match hint {
             Some(h) if free(h, &self.used) => h.to_string(),
@@ -110,6 +109,14 @@ impl<'a> Body<'a> {
         self.locals[&v].clone()
     }
 
+    /// The name the user or the plan gave `id`, if any.
+    fn hint(&self, id: Id) -> Option<&String> {
+        self.model
+            .hints
+            .get(&id)
+            .or_else(|| self.plan_names.get(&id))
+    }
+
     /// The `let` statements computing every shared node of `roots`, and one expression
     /// per root.
     fn emit(&mut self, roots: &[Id]) -> (Vec<TokenStream>, Vec<TokenStream>) {
@@ -131,7 +138,7 @@ impl<'a> Body<'a> {
             let materialise = match node {
                 Node::Const(_) => false,
                 Node::Var(_) | Node::Select { .. } => true,
-                _ => shared || self.model.hints.contains_key(&id),
+                _ => shared || self.hint(id).is_some(),
             };
             if !materialise {
                 continue;
@@ -156,7 +163,7 @@ impl<'a> Body<'a> {
                     (name, value)
                 }
                 _ => {
-                    let hint = self.model.hints.get(&id).cloned();
+                    let hint = self.hint(id).cloned();
                     let name = self.fresh(hint.as_deref());
                     let value = self.render_node(node).0;
                     (name, value)
@@ -193,49 +200,40 @@ impl<'a> Body<'a> {
                 let name = format_ident!("{}", self.var_name(v));
                 (quote!(#name), Prec::Atom)
             }
-            Node::Unary(Unary::Neg, a) => {
-                let a = self.at_least(a, Prec::Prefix);
-                (quote!(-#a), Prec::Prefix)
-            }
             Node::Unary(op, a) => {
-                let a = self.at_least(a, Prec::Atom);
-                let f = format_ident!("{}", unary_name(op));
-                (quote!(#a.#f()), Prec::Atom)
-            }
-            Node::Binary(op @ (Binary::Add | Binary::Sub), a, b) => {
-                let l = self.at_least(a, Prec::Sum);
-                let r = self.at_least(b, Prec::Product);
-                let t = if op == Binary::Add {
-                    quote!(#l + #r)
-                } else {
-                    quote!(#l - #r)
-                };
-                (t, Prec::Sum)
-            }
-            Node::Binary(op @ (Binary::Mul | Binary::Div), a, b) => {
-                let l = self.at_least(a, Prec::Product);
-                let r = self.at_least(b, Prec::Prefix);
-                // A prefix right operand needs no parentheses: `a * -b` and `a / -b * c`
-                // parse as the tree says, because unary minus binds tighter than `*`.
-                let t = if op == Binary::Mul {
-                    quote!(#l * #r)
-                } else {
-                    quote!(#l / #r)
-                };
-                (t, Prec::Product)
+                let rule = op.rule();
+                match rule.form {
+                    Form::Prefix(c) => {
+                        let a = self.at_least(a, Prec::Prefix);
+                        let c = Punct::new(c, Spacing::Alone);
+                        (quote!(#c #a), Prec::Prefix)
+                    }
+                    _ => {
+                        let a = self.at_least(a, Prec::Atom);
+                        let f = format_ident!("{}", rule.name);
+                        (quote!(#a.#f()), Prec::Atom)
+                    }
+                }
             }
             Node::Binary(op, a, b) => {
-                let l = self.at_least(a, Prec::Atom);
-                let r = self.render(b).0;
-                let f = format_ident!(
-                    "{}",
-                    match op {
-                        Binary::Powf => "powf",
-                        Binary::Atan2 => "atan2",
-                        _ => "hypot",
+                let rule = op.rule();
+                match rule.form {
+                    // A prefix right operand of `*` or `/` needs no parentheses: `a * -b`
+                    // and `a / -b * c` parse as the tree says, because unary minus binds
+                    // tighter than `*`.
+                    Form::Infix(c, prec) => {
+                        let l = self.at_least(a, prec);
+                        let r = self.at_least(b, prec.tighter());
+                        let c = Punct::new(c, Spacing::Alone);
+                        (quote!(#l #c #r), prec)
                     }
-                );
-                (quote!(#l.#f(#r)), Prec::Atom)
+                    _ => {
+                        let l = self.at_least(a, Prec::Atom);
+                        let r = self.render(b).0;
+                        let f = format_ident!("{}", rule.name);
+                        (quote!(#l.#f(#r)), Prec::Atom)
+                    }
+                }
             }
             Node::Powi(a, n) => {
                 let l = self.at_least(a, Prec::Atom);
@@ -262,26 +260,6 @@ impl<'a> Body<'a> {
                 (quote!(if #l #op #r { #t } else { #o }), Prec::Atom)
             }
         }
-    }
-}
-
-fn unary_name(op: Unary) -> &'static str {
-    match op {
-        Unary::Neg => "neg",
-        Unary::Sin => "sin",
-        Unary::Cos => "cos",
-        Unary::Tan => "tan",
-        Unary::Asin => "asin",
-        Unary::Acos => "acos",
-        Unary::Atan => "atan",
-        Unary::Sinh => "sinh",
-        Unary::Cosh => "cosh",
-        Unary::Tanh => "tanh",
-        Unary::Exp => "exp",
-        Unary::Ln => "ln",
-        Unary::Sqrt => "sqrt",
-        Unary::Abs => "abs",
-        Unary::Signum => "signum",
     }
 }
 
@@ -323,11 +301,10 @@ fn vector(lets: Vec<TokenStream>, exprs: Vec<TokenStream>, len: usize) -> TokenS
     }
 }
 
-fn matrix(model: &mut Model, entries: &[Vec<Id>], rows: usize, cols: usize) -> TokenStream {
-    let flat: Vec<Id> = entries.iter().flatten().copied().collect();
-    let roots = share_reciprocals(model, &flat);
-    let mut body = Body::new(model);
-    let (lets, exprs) = body.emit(&roots);
+fn matrix(model: &Model, plan: &BodyPlan, rows: usize, cols: usize) -> TokenStream {
+    let roots = &plan.roots;
+    let mut body = Body::new(model, &plan.names);
+    let (lets, exprs) = body.emit(roots);
     let mut sets = Vec::new();
     for (k, e) in exprs.into_iter().enumerate() {
         if body.model.graph.as_const(roots[k]) == Some(0.0) {
@@ -377,41 +354,32 @@ fn matrix_literal(m: &[Vec<f64>]) -> TokenStream {
 }
 
 /// The generated plant items: params struct, plant struct and its `Plant` impl.
-pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
+pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
     let (nn, mm) = (model.states.len(), model.inputs.len());
-    // The bodies first: each may add nodes (shared reciprocals) to the graph.
-    let f = model.f.clone();
-    let dynamics = vector_fn(model, &f, nn);
-    let phi = vector_fn(model, &derived.phi, nn);
-    let offset = vector_fn(model, &derived.c, nn);
-    let h = matrix(model, &derived.h, nn, mm);
-    let phi_jac = matrix(model, &derived.phi_jac, nn, nn);
-    let hu_jac = matrix(model, &derived.hu_jac, nn, nn);
-    let penalty = scalar_fn(model, model.cost.penalty);
-    let gamma = vector_fn(model, &derived.gamma, nn);
-    let gu = scalar_fn(model, model.cost.input_penalty);
-    let gu_grad = vector_fn(model, &derived.gu_grad, mm);
-    let gu_hess = matrix(model, &derived.gu_hess, mm, mm);
+    let dynamics = vector_fn(model, &plan.dynamics, nn);
+    let phi = vector_fn(model, &plan.drift, nn);
+    let offset = vector_fn(model, &plan.offset, nn);
+    let h = matrix(model, &plan.input_matrix, nn, mm);
+    let phi_jac = matrix(model, &plan.drift_jacobian, nn, nn);
+    let hu_jac = matrix(model, &plan.input_jacobian, nn, nn);
+    let penalty = scalar_fn(model, &plan.penalty);
+    let gamma = vector_fn(model, &plan.penalty_gradient, nn);
+    let gu = scalar_fn(model, &plan.input_penalty);
+    let gu_grad = vector_fn(model, &plan.input_penalty_gradient, mm);
+    let gu_hess = matrix(model, &plan.input_penalty_hessian, mm, mm);
 
-    // The fused evaluations: one body each, all temporaries shared.
-    let fused = fused_body(model, &derived.fused_roots());
-    // With ∂(h u)/∂x ≡ 0 (a constant h) the re-linearised evaluation is the fused one:
-    // no second body.
-    let constant_h = derived
-        .hu_jac
-        .iter()
-        .flatten()
-        .all(|&id| model.graph.as_const(id) == Some(0.0));
-    let relinearised = if constant_h {
-        quote! {
+    // The fused evaluations: one body each, all temporaries shared. With
+    // ∂(h u)/∂x ≡ 0 (a constant h) the re-linearised evaluation is the fused one: no
+    // second body.
+    let fused = fused_body(model, &plan.fused);
+    let relinearised = match &plan.relinearised {
+        None => quote! {
             let _ = input;
             self.fused(state)
-        }
-    } else {
-        fused_body(model, &derived.relinearised_roots())
+        },
+        Some(body) => fused_body(model, body),
     };
 
-    let model: &Model = model;
     let n = Literal::usize_unsuffixed(nn);
     let m = Literal::usize_unsuffixed(mm);
     let name = &model.name;
@@ -427,28 +395,11 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
     equations.extend(model.equations.iter().map(|e| format!(" - `{e}`")));
     let equations_doc = doc_lines(&equations);
 
-    // Which entries of Φ̃ = Φ + ∂(h u)/∂x can be non-zero: the structure of the costate
-    // system, planned into a straight-line elimination.
-    let phi_tilde: Vec<Vec<bool>> = (0..nn)
-        .map(|i| {
-            (0..nn)
-                .map(|j| {
-                    model.graph.as_const(derived.phi_jac[i][j]) != Some(0.0)
-                        || model.graph.as_const(derived.hu_jac[i][j]) != Some(0.0)
-                })
-                .collect()
-        })
-        .collect();
-    let structured_solve = crate::solve::emit_solve(&phi_tilde);
+    let structured_solve = crate::solve::emit_shifted(&plan.shifted_solve);
 
-    // Rows of h that are zero for every x: no input reaches those states directly.
-    let input_rows: Vec<bool> = derived
-        .h
-        .iter()
-        .map(|row| row.iter().any(|&id| model.graph.as_const(id) != Some(0.0)))
-        .collect();
-    let weighted_solve = crate::solve::emit_weighted_solve(&phi_tilde, &input_rows);
-    let has_gu = model.graph.as_const(model.cost.input_penalty) != Some(0.0);
+    let weighted_solve = crate::solve::emit_weighted(&plan.weighted_solve);
+    let input_rows = &plan.input_rows;
+    let has_gu = plan.has_input_penalty;
     let target = model.cost.target.iter().map(|&v| render_const(v).0);
     let q = matrix_literal(&model.cost.q);
     let s = matrix_literal(&model.cost.s);
@@ -656,12 +607,11 @@ fn params_impl(model: &Model) -> TokenStream {
 /// A fused evaluation's body from its roots (φ, a Jacobian, h and γ, in the order of
 /// [`crate::derive::Derived::fused_roots`]): one straight-line body sharing every
 /// temporary, returning a `FusedEval`.
-fn fused_body(model: &mut Model, roots: &[Id]) -> TokenStream {
-    let roots = &share_reciprocals(model, roots)[..];
-    let model: &Model = model;
+fn fused_body(model: &Model, plan: &BodyPlan) -> TokenStream {
+    let roots = &plan.roots[..];
     let (nn, mm) = (model.states.len(), model.inputs.len());
     let (n, m) = (Literal::usize_unsuffixed(nn), Literal::usize_unsuffixed(mm));
-    let mut body = Body::new(model);
+    let mut body = Body::new(model, &plan.names);
     let (lets, exprs) = body.emit(roots);
     let mut exprs = exprs.into_iter().zip(roots.iter().copied());
     let phi_e: Vec<_> = exprs.by_ref().take(nn).map(|(e, _)| e).collect();
@@ -705,17 +655,15 @@ fn fused_body(model: &mut Model, roots: &[Id]) -> TokenStream {
     }
 }
 
-fn vector_fn(model: &mut Model, roots: &[Id], len: usize) -> TokenStream {
-    let roots = share_reciprocals(model, roots);
-    let mut body = Body::new(model);
-    let (lets, exprs) = body.emit(&roots);
+fn vector_fn(model: &Model, plan: &BodyPlan, len: usize) -> TokenStream {
+    let mut body = Body::new(model, &plan.names);
+    let (lets, exprs) = body.emit(&plan.roots);
     vector(lets, exprs, len)
 }
 
-fn scalar_fn(model: &mut Model, root: Id) -> TokenStream {
-    let roots = share_reciprocals(model, &[root]);
-    let mut body = Body::new(model);
-    let (lets, mut exprs) = body.emit(&roots);
+fn scalar_fn(model: &Model, plan: &BodyPlan) -> TokenStream {
+    let mut body = Body::new(model, &plan.names);
+    let (lets, mut exprs) = body.emit(&plan.roots);
     let e = exprs.pop().unwrap_or_else(|| quote!(0.0));
     quote! { #(#lets)* #e }
 }

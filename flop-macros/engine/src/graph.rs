@@ -32,42 +32,7 @@ pub enum Var {
     Param(usize),
 }
 
-/// Functions of one argument.
-#[allow(missing_docs)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Unary {
-    Neg,
-    Sin,
-    Cos,
-    Tan,
-    Asin,
-    Acos,
-    Atan,
-    Sinh,
-    Cosh,
-    Tanh,
-    Exp,
-    Ln,
-    Sqrt,
-    Abs,
-    Signum,
-}
-
-/// Functions of two arguments.
-#[allow(missing_docs)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Binary {
-    Add,
-    Sub,
-    Mul,
-    Div,
-    /// `a.powf(b)`.
-    Powf,
-    /// `y.atan2(x)`: first operand is y.
-    Atan2,
-    /// `a.hypot(b)`.
-    Hypot,
-}
+pub use crate::ops::{Binary, Unary};
 
 /// Comparison in an `if` condition (and in `min`/`max`).
 #[allow(missing_docs)]
@@ -171,38 +136,6 @@ pub struct Graph {
     index: HashMap<Node, Id>,
 }
 
-fn fold_unary(op: Unary, a: f64) -> f64 {
-    match op {
-        Unary::Neg => -a,
-        Unary::Sin => a.sin(),
-        Unary::Cos => a.cos(),
-        Unary::Tan => a.tan(),
-        Unary::Asin => a.asin(),
-        Unary::Acos => a.acos(),
-        Unary::Atan => a.atan(),
-        Unary::Sinh => a.sinh(),
-        Unary::Cosh => a.cosh(),
-        Unary::Tanh => a.tanh(),
-        Unary::Exp => a.exp(),
-        Unary::Ln => a.ln(),
-        Unary::Sqrt => a.sqrt(),
-        Unary::Abs => a.abs(),
-        Unary::Signum => a.signum(),
-    }
-}
-
-fn fold_binary(op: Binary, a: f64, b: f64) -> f64 {
-    match op {
-        Binary::Add => a + b,
-        Binary::Sub => a - b,
-        Binary::Mul => a * b,
-        Binary::Div => a / b,
-        Binary::Powf => a.powf(b),
-        Binary::Atan2 => a.atan2(b),
-        Binary::Hypot => a.hypot(b),
-    }
-}
-
 impl Graph {
     /// An empty graph.
     pub fn new() -> Self {
@@ -286,7 +219,7 @@ impl Graph {
     /// `op(a)`, simplified.
     pub fn unary(&mut self, op: Unary, a: Id) -> Id {
         if let Some(v) = self.as_const(a) {
-            let r = fold_unary(op, v);
+            let r = (op.rule().value)(v);
             if r.is_finite() {
                 return self.constant(r);
             }
@@ -413,14 +346,14 @@ impl Graph {
     /// `op(a, b)` for any binary operator, simplified.
     pub fn binary(&mut self, op: Binary, a: Id, b: Id) -> Id {
         if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b)) {
-            let r = fold_binary(op, x, y);
+            let r = (op.rule().value)(x, y);
             if r.is_finite() {
                 return self.constant(r);
             }
         }
         // `a + b` and `b + a` are one node: the first spelling seen is kept, so that
         // the emitted code reads in the user's order.
-        if matches!(op, Binary::Add | Binary::Mul | Binary::Hypot) {
+        if op.rule().commutative {
             if let Some(&id) = self.index.get(&Node::Binary(op, b, a)) {
                 return id;
             }
@@ -550,8 +483,8 @@ impl Graph {
             let v = match self.node(id) {
                 Node::Const(bits) => f64::from_bits(bits),
                 Node::Var(var) => env(var),
-                Node::Unary(op, a) => fold_unary(op, value[&a]),
-                Node::Binary(op, a, b) => fold_binary(op, value[&a], value[&b]),
+                Node::Unary(op, a) => (op.rule().value)(value[&a]),
+                Node::Binary(op, a, b) => (op.rule().value)(value[&a], value[&b]),
                 Node::Powi(a, n) => value[&a].powi(n),
                 Node::Select {
                     cmp,

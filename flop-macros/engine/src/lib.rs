@@ -7,9 +7,14 @@
 //! 3. [`mod@derive`]: the control-affine split and every Jacobian, by forward-mode
 //!    differentiation ([`diff`]) on the graph, with simplification and sharing of
 //!    equal subexpressions built into the graph's constructors;
-//! 4. [`emit`]: straight-line Rust for each generated function, with one shared
-//!    reciprocal per repeated divisor ([`reciprocal`]), including the structure-aware
-//!    costate solve planned by [`solve`].
+//! 4. [`mod@plan`]: what each generated function evaluates, after its rewrites (one
+//!    shared reciprocal per repeated divisor, [`reciprocal`]), and the structure-aware
+//!    costate solves planned by [`solve`];
+//! 5. [`emit`]: straight-line Rust for each generated function, from the model and
+//!    the plan alone.
+//!
+//! The functions of the DSL, with their value and derivative rules, are one table,
+//! [`ops`]; the errors of every stage are collected by [`errors`].
 //!
 //! [`expand`] runs the whole pipeline and never panics: every problem becomes a
 //! `compile_error!` pointing at the user's tokens, next to a stub of the generated
@@ -24,8 +29,11 @@ pub mod ast;
 pub mod derive;
 pub mod diff;
 pub mod emit;
+pub mod errors;
 pub mod graph;
 pub mod lower;
+pub mod ops;
+pub mod plan;
 pub mod reciprocal;
 pub mod solve;
 
@@ -33,6 +41,7 @@ use proc_macro2::TokenStream;
 
 pub use derive::Derived;
 pub use lower::Model;
+pub use plan::Plan;
 
 /// A plant that went through the whole pipeline without errors.
 pub struct Analysis {
@@ -40,6 +49,13 @@ pub struct Analysis {
     pub model: Model,
     /// Its derived expressions.
     pub derived: Derived,
+}
+
+impl Analysis {
+    /// Plans every generated function (adding the plan's nodes to the graph).
+    pub fn plan(&mut self) -> Plan {
+        plan::plan(&mut self.model, &self.derived)
+    }
 }
 
 /// Why [`analyse`] failed: every error found, and the model when lowering got that
@@ -50,23 +66,28 @@ pub type Failure = (Vec<syn::Error>, Option<Box<Model>>);
 /// and the model when it got that far (for the stub).
 pub fn analyse(input: TokenStream) -> Result<Analysis, Failure> {
     let def: ast::PlantDef = syn::parse2(input).map_err(|e| (vec![e], None))?;
-    let mut errors = Vec::new();
-    let Some(mut model) = lower::lower(def, &mut errors) else {
-        return Err((errors, None));
-    };
-    // Derive even after lowering errors (faulty terms were replaced by 0), so that a
-    // non-affine input is reported together with them.
-    let derived = derive::derive(&mut model, &mut errors);
-    if !errors.is_empty() {
-        return Err((errors, Some(Box::new(model))));
+    let checked = errors::collect(|cx| {
+        let mut model = lower::lower(def, cx)?;
+        // Derive even after lowering errors (faulty terms were replaced by 0), so that
+        // a non-affine input is reported together with them.
+        let derived = derive::derive(&mut model, cx);
+        Some(Analysis { model, derived })
+    });
+    match checked {
+        Ok(Some(analysis)) => Ok(analysis),
+        // Unreachable: lowering returns no model only after reporting why.
+        Ok(None) => Err((Vec::new(), None)),
+        Err(failed) => Err((failed.errors, failed.partial.map(|a| Box::new(a.model)))),
     }
-    Ok(Analysis { model, derived })
 }
 
 /// Expands a `plant!` invocation: the generated items, or the errors and a stub.
 pub fn expand(input: TokenStream) -> TokenStream {
     match analyse(input) {
-        Ok(mut a) => emit::emit(&mut a.model, &a.derived),
+        Ok(mut a) => {
+            let plan = a.plan();
+            emit::emit(&a.model, &plan)
+        }
         Err((errors, model)) => {
             let errors = errors.iter().map(syn::Error::to_compile_error);
             let stub = model.as_deref().map(emit::stub);

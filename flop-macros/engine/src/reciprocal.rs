@@ -21,12 +21,14 @@ use std::collections::HashMap;
 
 use crate::graph::{Binary, Id, Node, Var};
 use crate::lower::Model;
+use crate::plan::BodyPlan;
 
 /// The roots of a body rewritten so that each non-constant divisor that two or more
-/// divisions of the body share is inverted once. Returns `roots` unchanged when no
-/// divisor is shared. New nodes are added to the model's graph; a user's `let` name
-/// follows its node to the rewritten one.
-pub fn share_reciprocals(model: &mut Model, roots: &[Id]) -> Vec<Id> {
+/// divisions of the body share is inverted once, and the names of the nodes made for
+/// it. Returns `roots` unchanged when no divisor is shared. New nodes are added to the
+/// model's graph; a user's `let` name follows its node to the rewritten one.
+pub fn share_reciprocals(model: &mut Model, roots: &[Id]) -> BodyPlan {
+    let mut names = HashMap::new();
     let g = &model.graph;
     let cone = g.cone(roots);
     let mut divisions: HashMap<Id, usize> = HashMap::new();
@@ -38,9 +40,16 @@ pub fn share_reciprocals(model: &mut Model, roots: &[Id]) -> Vec<Id> {
         }
     }
     if divisions.values().all(|&n| n < 2) {
-        return roots.to_vec();
+        return BodyPlan {
+            roots: roots.to_vec(),
+            names,
+        };
     }
     let one = model.graph.constant(1.0);
+    // The name a node has: the model's hint, else one given in this pass.
+    let name_of = |model: &Model, names: &HashMap<Id, String>, id: Id| {
+        model.hints.get(&id).or_else(|| names.get(&id)).cloned()
+    };
     // The cone is in ascending id order, children before parents, so every child's
     // image is known when its parent is rebuilt.
     let mut image: HashMap<Id, Id> = HashMap::with_capacity(cone.len());
@@ -48,30 +57,32 @@ pub fn share_reciprocals(model: &mut Model, roots: &[Id]) -> Vec<Id> {
         let new = match model.graph.node(id) {
             Node::Binary(Binary::Div, a, d) if divisions.get(&d).is_some_and(|&n| n >= 2) => {
                 let reciprocal = model.graph.div(one, image[&d]);
-                if let Some(name) = divisor_name(model, d) {
-                    model
-                        .hints
-                        .entry(reciprocal)
-                        .or_insert(format!("inv_{name}"));
+                if name_of(model, &names, reciprocal).is_none() {
+                    if let Some(name) = divisor_name(model, &names, d) {
+                        names.insert(reciprocal, format!("inv_{name}"));
+                    }
                 }
                 model.graph.mul(image[&a], reciprocal)
             }
             _ => model.graph.rebuild(id, |c| image[&c]),
         };
-        if new != id {
-            if let Some(hint) = model.hints.get(&id).cloned() {
-                model.hints.entry(new).or_insert(hint);
+        if new != id && name_of(model, &names, new).is_none() {
+            if let Some(hint) = name_of(model, &names, id) {
+                names.insert(new, hint);
             }
         }
         image.insert(id, new);
     }
-    roots.iter().map(|r| image[r]).collect()
+    BodyPlan {
+        roots: roots.iter().map(|r| image[r]).collect(),
+        names,
+    }
 }
 
 /// The name a reader knows the divisor by: its `let` name, or the state, input or
 /// parameter it is.
-fn divisor_name(model: &Model, d: Id) -> Option<String> {
-    if let Some(hint) = model.hints.get(&d) {
+fn divisor_name(model: &Model, names: &HashMap<Id, String>, d: Id) -> Option<String> {
+    if let Some(hint) = model.hints.get(&d).or_else(|| names.get(&d)) {
         return Some(hint.clone());
     }
     match model.graph.node(d) {
@@ -127,7 +138,8 @@ mod tests {
         });
         let roots = a.derived.fused_roots();
         let before = divisions(&a.model, &roots);
-        let shared = share_reciprocals(&mut a.model, &roots);
+        let plan = share_reciprocals(&mut a.model, &roots);
+        let shared = plan.roots;
         assert!(
             before >= 3,
             "the quotient rule makes several divisions: {before}"
@@ -149,11 +161,26 @@ mod tests {
                 "{o} vs {n}"
             );
         }
-        // The user's name follows the rewritten node, and a body without shared
-        // divisors comes back as it was.
-        assert!(a.model.hints.values().any(|h| h == "den"));
-        assert!(a.model.hints.values().any(|h| h == "inv_den"));
+        // The reciprocal is named after the divisor, the user's names follow the
+        // rewritten nodes, and a body without shared divisors comes back as it was.
+        let named = |id: Id| a.model.hints.get(&id).or_else(|| plan.names.get(&id));
+        let reciprocal = a
+            .model
+            .graph
+            .cone(&shared)
+            .into_iter()
+            .find(|&id| matches!(a.model.graph.node(id), Node::Binary(Binary::Div, ..)));
+        assert_eq!(
+            reciprocal.and_then(named).map(String::as_str),
+            Some("inv_den")
+        );
+        // der(y)'s node holds divisions by den: its name follows it to the rewrite.
+        assert!(
+            plan.names.values().any(|h| h == "der_y"),
+            "{:?}",
+            plan.names
+        );
         let single = [a.model.f[0]];
-        assert_eq!(share_reciprocals(&mut a.model, &single), single);
+        assert_eq!(share_reciprocals(&mut a.model, &single).roots, single);
     }
 }

@@ -1,0 +1,229 @@
+//! Lowering: resolves names, checks the plant's declarations, and turns every DSL
+//! expression into nodes of the [`Graph`].
+//!
+//! Errors are collected in the invocation's [`Ctxt`], not thrown: lowering goes on
+//! after a mistake (the faulty expression becomes the constant 0) so that the user
+//! sees every error of the invocation at once, each pointing at their own tokens.
+//!
+//! One module per job: [`scope`] (names, what they stand for and where they may be
+//! used), [`actuators`] (the desugaring of `input { u: actuator(k = ..) }`),
+//! [`dynamics`] (the `der(..)` equations), [`cost`] (the weights, Δτ and the
+//! penalties, with their checks), [`expr`] (expressions into graph nodes) and
+//! [`text`] (source text for the generated doc comments).
+
+mod actuators;
+mod cost;
+mod dynamics;
+mod expr;
+mod scope;
+mod text;
+
+use std::collections::HashMap;
+
+use proc_macro2::TokenStream;
+use syn::Ident;
+
+use crate::ast::PlantDef;
+use crate::errors::Ctxt;
+use crate::graph::{Graph, Id, MAX_VARS};
+use scope::{Context, Scope};
+
+/// The plant after lowering: declarations, equations as graph nodes, and the cost
+/// settings as numbers.
+pub struct Model {
+    /// Outer attributes of the invocation (doc comments).
+    pub attrs: Vec<syn::Attribute>,
+    /// Visibility of the generated items.
+    pub vis: syn::Visibility,
+    /// The plant's type name.
+    pub name: Ident,
+    /// Parameters and their default values.
+    pub params: Vec<(Ident, f64)>,
+    /// State names, in order.
+    pub states: Vec<Ident>,
+    /// Input names, in order.
+    pub inputs: Vec<Ident>,
+    /// The expression graph.
+    pub graph: Graph,
+    /// f_i(x, u, p) for each state, in state order.
+    pub f: Vec<Id>,
+    /// The source text of each `der(..) = ..` equation, in state order.
+    pub equations: Vec<String>,
+    /// The tokens of each `der(..)` statement's right side, in state order.
+    pub equation_spans: Vec<TokenStream>,
+    /// Names given by the user's `let`s, used to name temporaries.
+    pub hints: HashMap<Id, String>,
+    /// The first source span each node came from, to point errors at terms.
+    pub spans: HashMap<Id, TokenStream>,
+    /// The cost settings.
+    pub cost: CostModel,
+}
+
+/// The `cost` block, lowered.
+pub struct CostModel {
+    /// x_T.
+    pub target: Vec<f64>,
+    /// Q, row-major n × n.
+    pub q: Vec<Vec<f64>>,
+    /// S, row-major n × n (zero when not given).
+    pub s: Vec<Vec<f64>>,
+    /// R, row-major m × m.
+    pub r: Vec<Vec<f64>>,
+    /// Δτ.
+    pub dtau: f64,
+    /// g(x), the constant 0 when not given.
+    pub penalty: Id,
+    /// g(u), the constant 0 when not given.
+    pub input_penalty: Id,
+    /// Source text of the penalties, for the doc comments.
+    pub penalty_text: Option<String>,
+    /// Source text of the input penalty.
+    pub input_penalty_text: Option<String>,
+}
+
+impl CostModel {
+    /// The cost of a plant whose `cost` block is missing: zero weights, Δτ = 1.
+    fn empty(n: usize, m: usize, zero: Id) -> Self {
+        CostModel {
+            target: vec![0.0; n],
+            q: vec![vec![0.0; n]; n],
+            s: vec![vec![0.0; n]; n],
+            r: vec![vec![0.0; m]; m],
+            dtau: 1.0,
+            penalty: zero,
+            input_penalty: zero,
+            penalty_text: None,
+            input_penalty_text: None,
+        }
+    }
+}
+
+/// The state of the lowering: the graph being built and what names stand for.
+struct Lowerer<'a> {
+    graph: Graph,
+    cx: &'a mut Ctxt,
+    /// What each name in scope stands for, here.
+    scope: Scope,
+    /// Where names may be used, here.
+    context: Context,
+    spans: HashMap<Id, TokenStream>,
+    hints: HashMap<Id, String>,
+    states: Vec<Ident>,
+    /// `der(state)` values defined so far.
+    ders: Vec<Option<Id>>,
+}
+
+/// Lowers a parsed plant. Errors go to `cx`; the model is returned whenever the
+/// declarations were usable enough to build one.
+pub fn lower(def: PlantDef, cx: &mut Ctxt) -> Option<Model> {
+    let mut lw = Lowerer {
+        graph: Graph::new(),
+        cx,
+        scope: Scope::default(),
+        context: Context::Constant,
+        spans: HashMap::new(),
+        hints: HashMap::new(),
+        states: Vec::new(),
+        ders: Vec::new(),
+    };
+
+    // Parameters: defaults are folded to numbers.
+    let mut params = Vec::new();
+    for p in &def.params {
+        let v = lw.constant(&p.default, &format!("the default of `{}`", p.name));
+        params.push((p.name.clone(), v));
+    }
+    let mut states = declared_list(&mut lw, &def, def.states.as_ref(), "state", "x, v");
+    let mut inputs = declared_list(&mut lw, &def, def.inputs.as_ref(), "input", "force");
+    let declared_states = states.len();
+    let actuators = actuators::desugar(
+        &mut lw,
+        &def.actuators,
+        &mut states,
+        &mut inputs,
+        &mut params,
+    );
+    for (what, len) in [
+        ("states", states.len()),
+        ("inputs", inputs.len()),
+        ("params", params.len()),
+    ] {
+        if len > MAX_VARS {
+            lw.error(def.span, format!("at most {MAX_VARS} {what} are supported"));
+            return None;
+        }
+    }
+    let declared = scope::declare(lw.cx, &params, &states, &inputs);
+    if lw.cx.count() > 0 && (states.is_empty() || inputs.is_empty()) {
+        return None;
+    }
+
+    let dynamics::Equations {
+        f,
+        equations,
+        equation_spans,
+    } = dynamics::lower_dynamics(
+        &mut lw, &def, &declared, &states, &inputs, &params, &actuators,
+    );
+
+    let (n, m) = (states.len(), inputs.len());
+    let cost = match &def.cost {
+        None => {
+            lw.error(
+                def.span,
+                format!(
+                    "the plant has no `cost {{ .. }}` block; add at least `cost {{ Q = diag({}); R = diag({}); dtau = 0.1; }}`",
+                    vec!["1.0"; n.max(1)].join(", "),
+                    vec!["1.0"; m.max(1)].join(", ")
+                ),
+            );
+            let zero = lw.graph.constant(0.0);
+            CostModel::empty(n, m, zero)
+        }
+        Some(c) => cost::lower_cost(&mut lw, c, &declared, &states, declared_states, m),
+    };
+
+    Some(Model {
+        attrs: def.attrs,
+        vis: def.vis,
+        name: def.name,
+        params,
+        states,
+        inputs,
+        graph: lw.graph,
+        f,
+        equations,
+        equation_spans,
+        hints: lw.hints,
+        spans: lw.spans,
+        cost,
+    })
+}
+
+/// The names of the `state` or `input` section, with an error when the section is
+/// missing or empty (`example` is what to write instead).
+fn declared_list(
+    lw: &mut Lowerer,
+    def: &PlantDef,
+    section: Option<&(proc_macro2::Span, Vec<Ident>)>,
+    what: &str,
+    example: &str,
+) -> Vec<Ident> {
+    match section {
+        None => {
+            lw.error(
+                def.span,
+                format!("the plant has no `{what} {{ .. }}` section; declare its {what}s, as in `{what} {{ {example} }}`"),
+            );
+            Vec::new()
+        }
+        Some((span, s)) if s.is_empty() => {
+            lw.error(
+                *span,
+                format!("the plant needs at least one {what}, as in `{what} {{ {example} }}`"),
+            );
+            Vec::new()
+        }
+        Some((_, s)) => s.clone(),
+    }
+}

@@ -1,0 +1,123 @@
+//! Planning: what each generated function evaluates, decided before anything is
+//! emitted.
+//!
+//! The stage between [`crate::derive`] and [`crate::emit`]: per function, the roots it
+//! evaluates after the rewrites made for it (one shared reciprocal per repeated divisor,
+//! [`crate::reciprocal`], which adds nodes to the graph), and the eliminations of the
+//! costate solves planned from the structural zeros ([`crate::solve`]). Emission then
+//! only reads the model and the plan.
+
+use std::collections::HashMap;
+
+use crate::derive::Derived;
+use crate::graph::Id;
+use crate::lower::Model;
+use crate::reciprocal::share_reciprocals;
+use crate::solve::{self, ShiftedSolve, WeightedSolve};
+
+/// The roots one generated function evaluates, and the names the plan's rewrites gave
+/// to the nodes they made (`inv_den`; a user's `let` name that follows its node).
+pub struct BodyPlan {
+    /// The roots, in the function's order.
+    pub roots: Vec<Id>,
+    /// Names of nodes made for this body, beside the model's own hints.
+    pub names: HashMap<Id, String>,
+}
+
+/// Everything the generated plant evaluates, function by function.
+pub struct Plan {
+    /// f(x, u).
+    pub dynamics: BodyPlan,
+    /// φ(x).
+    pub drift: BodyPlan,
+    /// C.
+    pub offset: BodyPlan,
+    /// h(x), row-major n × m.
+    pub input_matrix: BodyPlan,
+    /// Φ(x), row-major n × n.
+    pub drift_jacobian: BodyPlan,
+    /// ∂(h(x) u)/∂x, row-major n × n.
+    pub input_jacobian: BodyPlan,
+    /// g(x), one root.
+    pub penalty: BodyPlan,
+    /// γ(x).
+    pub penalty_gradient: BodyPlan,
+    /// g(u), one root.
+    pub input_penalty: BodyPlan,
+    /// ∇g(u).
+    pub input_penalty_gradient: BodyPlan,
+    /// ∇²g(u), row-major m × m.
+    pub input_penalty_hessian: BodyPlan,
+    /// The fused evaluation's roots: φ, Φ, h, γ.
+    pub fused: BodyPlan,
+    /// The re-linearised fused evaluation's roots, φ, Φ̃, h, γ; `None` when
+    /// ∂(h u)/∂x ≡ 0 (a constant h), where it is the fused evaluation.
+    pub relinearised: Option<BodyPlan>,
+    /// The elimination of (Φ̃ᵀ + g I) λ = r (eq 84).
+    pub shifted_solve: ShiftedSolve,
+    /// The elimination of the S-weighted law's system (eq 97).
+    pub weighted_solve: WeightedSolve,
+    /// Which rows of h can be non-zero.
+    pub input_rows: Vec<bool>,
+    /// Whether g(u) is not identically 0.
+    pub has_input_penalty: bool,
+}
+
+/// Plans every generated function of `model`; the rewrites add nodes to its graph.
+pub fn plan(model: &mut Model, derived: &Derived) -> Plan {
+    let n = model.states.len();
+    let flat = |rows: &[Vec<Id>]| -> Vec<Id> { rows.iter().flatten().copied().collect() };
+    let f = model.f.clone();
+    let dynamics = share_reciprocals(model, &f);
+    let drift = share_reciprocals(model, &derived.phi);
+    let offset = share_reciprocals(model, &derived.c);
+    let input_matrix = share_reciprocals(model, &flat(&derived.h));
+    let drift_jacobian = share_reciprocals(model, &flat(&derived.phi_jac));
+    let input_jacobian = share_reciprocals(model, &flat(&derived.hu_jac));
+    let penalty = share_reciprocals(model, &[model.cost.penalty]);
+    let penalty_gradient = share_reciprocals(model, &derived.gamma);
+    let input_penalty = share_reciprocals(model, &[model.cost.input_penalty]);
+    let input_penalty_gradient = share_reciprocals(model, &derived.gu_grad);
+    let input_penalty_hessian = share_reciprocals(model, &flat(&derived.gu_hess));
+    let fused = share_reciprocals(model, &derived.fused_roots());
+    let g = &model.graph;
+    let is_zero = |id: Id| g.as_const(id) == Some(0.0);
+    let constant_h = derived.hu_jac.iter().flatten().all(|&id| is_zero(id));
+    // Which entries of Φ̃ = Φ + ∂(h u)/∂x can be non-zero: the structure of the costate
+    // systems, planned into straight-line eliminations.
+    let phi_tilde: Vec<Vec<bool>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| !is_zero(derived.phi_jac[i][j]) || !is_zero(derived.hu_jac[i][j]))
+                .collect()
+        })
+        .collect();
+    // Rows of h that are zero for every x: no input reaches those states directly.
+    let input_rows: Vec<bool> = derived
+        .h
+        .iter()
+        .map(|row| row.iter().any(|&id| !is_zero(id)))
+        .collect();
+    let has_input_penalty = !is_zero(model.cost.input_penalty);
+    let relinearised =
+        (!constant_h).then(|| share_reciprocals(model, &derived.relinearised_roots()));
+    Plan {
+        dynamics,
+        drift,
+        offset,
+        input_matrix,
+        drift_jacobian,
+        input_jacobian,
+        penalty,
+        penalty_gradient,
+        input_penalty,
+        input_penalty_gradient,
+        input_penalty_hessian,
+        fused,
+        relinearised,
+        shifted_solve: solve::plan_shifted(&phi_tilde),
+        weighted_solve: solve::plan_weighted(&phi_tilde, &input_rows),
+        input_rows,
+        has_input_penalty,
+    }
+}
