@@ -7,7 +7,6 @@
 
 use proc_macro2::Span;
 use syn::parse::{Parse, ParseStream};
-use syn::punctuated::Punctuated;
 use syn::spanned::Spanned;
 use syn::{braced, parenthesized, Attribute, Expr, Ident, Token, Visibility};
 
@@ -23,6 +22,8 @@ pub struct PlantDef {
     pub params: Vec<ParamDef>,
     /// `state { .. }`, with the span of the section keyword.
     pub states: Option<(Span, Vec<Ident>)>,
+    /// The states declared `name: angle`: compared with their target modulo a turn.
+    pub angle_states: Vec<Ident>,
     /// `input { .. }`.
     pub inputs: Option<(Span, Vec<Ident>)>,
     /// Inputs declared `name: actuator(k = ..)` (thesis eq 85-89).
@@ -105,11 +106,42 @@ pub struct CostDef {
 const SECTIONS: &str = "`params`, `state`, `input`, `dynamics` or `cost`";
 const COST_KEYS: &str = "`target`, `Q`, `S`, `R`, `penalty`, `input_penalty`, `dtau` or `let`";
 
-fn names(input: ParseStream) -> syn::Result<Vec<Ident>> {
+/// The kinds a state may be marked with, for the messages.
+const STATE_KINDS: &str =
+    "`angle` (a state compared with its target modulo a full turn, as in `state { theta: angle }`)";
+
+/// `state { x, theta: angle, .. }`: the names, and those marked `angle`.
+fn states(input: ParseStream) -> syn::Result<(Vec<Ident>, Vec<Ident>)> {
     let content;
     braced!(content in input);
-    let list = Punctuated::<Ident, Token![,]>::parse_terminated(&content)?;
-    Ok(list.into_iter().collect())
+    let (mut list, mut angles) = (Vec::new(), Vec::new());
+    while !content.is_empty() {
+        let name: Ident = content.parse()?;
+        if content.peek(Token![:]) {
+            content.parse::<Token![:]>()?;
+            let kind: Ident = content.parse().map_err(|e| {
+                syn::Error::new(
+                    e.span(),
+                    format!("expected the state's kind: {STATE_KINDS}"),
+                )
+            })?;
+            if kind != "angle" {
+                return Err(syn::Error::new(
+                    kind.span(),
+                    format!(
+                        "unknown kind `{kind}` for the state `{name}`; the kinds are {STATE_KINDS}"
+                    ),
+                ));
+            }
+            angles.push(name.clone());
+        }
+        list.push(name);
+        if content.is_empty() {
+            break;
+        }
+        content.parse::<Token![,]>()?;
+    }
+    Ok((list, angles))
 }
 
 /// `input { a, b: actuator(k = 10.0), .. }`.
@@ -122,6 +154,12 @@ fn inputs(input: ParseStream) -> syn::Result<(Vec<Ident>, Vec<ActuatorDef>)> {
         if content.peek(Token![:]) {
             content.parse::<Token![:]>()?;
             let kind: Ident = content.parse()?;
+            if kind == "angle" {
+                return Err(syn::Error::new(
+                    kind.span(),
+                    format!("`angle` marks a state, compared with its target modulo a full turn; an input has no target to wrap: write `{name}`, or `{name}: actuator(k = 10.0)`, or declare an angle in `state {{ .. }}`"),
+                ));
+            }
             if kind != "actuator" {
                 return Err(syn::Error::new(
                     kind.span(),
@@ -182,6 +220,7 @@ impl Parse for PlantDef {
             name,
             params: Vec::new(),
             states: None,
+            angle_states: Vec::new(),
             inputs: None,
             actuators: Vec::new(),
             dynamics: None,
@@ -210,6 +249,12 @@ impl Parse for PlantDef {
                             )
                         })?;
                         let default: Expr = content.parse()?;
+                        if matches!(&default, Expr::Path(p) if p.path.is_ident("angle")) {
+                            return Err(syn::Error::new_spanned(
+                                &default,
+                                format!("`angle` marks a state, compared with its target modulo a full turn; a parameter takes a default value, as in `{name}: 1.0`, and an angle is declared in `state {{ {name}: angle }}`"),
+                            ));
+                        }
                         def.params.push(ParamDef { name, default });
                         if content.is_empty() {
                             break;
@@ -226,11 +271,12 @@ impl Parse for PlantDef {
                     def.actuators = actuators;
                 }
                 "state" => {
-                    let list = names(&body)?;
+                    let (list, angles) = states(&body)?;
                     if def.states.is_some() {
                         return Err(duplicate_section(span, "state"));
                     }
                     def.states = Some((span, list));
+                    def.angle_states = angles;
                 }
                 "dynamics" => {
                     if def.dynamics.is_some() {

@@ -390,6 +390,7 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
     let plant_name = name.to_string();
     let state_names = model.states.iter().map(|s| s.to_string());
     let input_names = model.inputs.iter().map(|s| s.to_string());
+    let angle_states = &model.angle_states;
 
     let mut equations: Vec<String> = vec![" Dynamics, as written:".into(), String::new()];
     equations.extend(model.equations.iter().map(|e| format!(" - `{e}`")));
@@ -444,6 +445,7 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
             const NAME: &'static str = #plant_name;
             const STATE_NAMES: [&'static str; #n] = [#(#state_names),*];
             const INPUT_NAMES: [&'static str; #m] = [#(#input_names),*];
+            const ANGLE_STATES: [bool; #n] = [#(#angle_states),*];
             const HAS_INPUT_PENALTY: bool = #has_gu;
 
             #[inline]

@@ -41,6 +41,9 @@ pub struct Model {
     pub params: Vec<(Ident, f64)>,
     /// State names, in order.
     pub states: Vec<Ident>,
+    /// Whether each state is an angle (`state { theta: angle }`), compared with its
+    /// target modulo a turn; actuator states never are.
+    pub angle_states: Vec<bool>,
     /// Input names, in order.
     pub inputs: Vec<Ident>,
     /// The expression graph.
@@ -136,6 +139,10 @@ pub fn lower(def: PlantDef, cx: &mut Ctxt) -> Option<Model> {
     let mut states = declared_list(&mut lw, &def, def.states.as_ref(), "state", "x, v");
     let mut inputs = declared_list(&mut lw, &def, def.inputs.as_ref(), "input", "force");
     let declared_states = states.len();
+    let mut angle_states: Vec<bool> = states
+        .iter()
+        .map(|s| def.angle_states.contains(s))
+        .collect();
     let actuators = actuators::desugar(
         &mut lw,
         &def.actuators,
@@ -143,6 +150,7 @@ pub fn lower(def: PlantDef, cx: &mut Ctxt) -> Option<Model> {
         &mut inputs,
         &mut params,
     );
+    angle_states.resize(states.len(), false);
     for (what, len) in [
         ("states", states.len()),
         ("inputs", inputs.len()),
@@ -189,6 +197,7 @@ pub fn lower(def: PlantDef, cx: &mut Ctxt) -> Option<Model> {
         name: def.name,
         params,
         states,
+        angle_states,
         inputs,
         graph: lw.graph,
         f,
@@ -225,5 +234,61 @@ fn declared_list(
             Vec::new()
         }
         Some((_, s)) => s.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use quote::quote;
+
+    fn errors(src: proc_macro2::TokenStream) -> Vec<String> {
+        match crate::analyse(src) {
+            Ok(_) => Vec::new(),
+            Err((errors, _)) => errors.iter().map(|e| e.to_string()).collect(),
+        }
+    }
+
+    #[test]
+    fn angle_states_are_marked_and_actuator_states_never_are() {
+        let src = quote! {
+            P {
+                state { x, theta: angle, omega }
+                input { u: actuator(k = 5.0) }
+                dynamics { der(x) = omega; der(theta) = omega; der(omega) = theta.sin() + u; }
+                cost { Q = diag(1.0, 1.0, 1.0); R = diag(1.0); dtau = 0.1; }
+            }
+        };
+        let Ok(mut a) = crate::analyse(src.clone()) else {
+            panic!("the plant lowers")
+        };
+        assert_eq!(a.model.angle_states, [false, true, false, false]);
+        let plan = a.plan();
+        let code = crate::emit::emit(&a.model, &plan).to_string();
+        assert!(
+            code.contains("const ANGLE_STATES : [bool ; 4] = [false , true , false , false] ;"),
+            "{code}"
+        );
+    }
+
+    #[test]
+    fn angle_marks_states_only_and_a_misspelt_kind_lists_the_kinds() {
+        let kind = errors(quote! { P { state { theta: angel } } });
+        assert_eq!(kind.len(), 1);
+        assert!(
+            kind[0]
+                .starts_with("unknown kind `angel` for the state `theta`; the kinds are `angle`"),
+            "{kind:?}"
+        );
+        let input = errors(quote! { P { state { x } input { u: angle } } });
+        assert!(
+            input[0].starts_with("`angle` marks a state")
+                && input[0].contains("`u: actuator(k = 10.0)`"),
+            "{input:?}"
+        );
+        let param = errors(quote! { P { params { p: angle } state { x } } });
+        assert!(
+            param[0].starts_with("`angle` marks a state") && param[0].contains("`p: 1.0`"),
+            "{param:?}"
+        );
     }
 }
