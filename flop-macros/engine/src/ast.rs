@@ -5,9 +5,8 @@
 //! [`crate::lower`], which keeps the original tokens of every item here so that each
 //! error can point at them.
 
-use proc_macro2::Span;
+use proc_macro2::{Span, TokenStream, TokenTree};
 use syn::parse::{Parse, ParseStream};
-use syn::spanned::Spanned;
 use syn::{braced, parenthesized, Attribute, Expr, Ident, Token, Visibility};
 
 /// A whole `plant!` invocation: one plant.
@@ -22,6 +21,8 @@ pub struct PlantDef {
     pub params: Vec<ParamDef>,
     /// `state { .. }`, with the span of the section keyword.
     pub states: Option<(Span, Vec<Ident>)>,
+    /// The doc comments of the states and inputs, by name, for the plant's docs.
+    pub name_docs: Vec<(Ident, Vec<Attribute>)>,
     /// The states declared `name: angle`: compared with their target modulo a turn.
     pub angle_states: Vec<Ident>,
     /// `input { .. }`.
@@ -38,6 +39,8 @@ pub struct PlantDef {
 
 /// One parameter and its default value.
 pub struct ParamDef {
+    /// Its doc comments, for its field of the parameter struct.
+    pub docs: Vec<Attribute>,
     /// The parameter's name.
     pub name: Ident,
     /// Its default, a constant expression.
@@ -69,6 +72,8 @@ pub enum DynStmt {
         state: Ident,
         /// Its value.
         value: Expr,
+        /// The value's tokens as written (for the docs; no walk of `value` needed).
+        tokens: TokenStream,
     },
 }
 
@@ -95,10 +100,10 @@ pub struct CostDef {
     pub s: Option<MatrixDef>,
     /// `R = ..;`
     pub r: Option<MatrixDef>,
-    /// `penalty = ..;`, g(x).
-    pub penalty: Option<Expr>,
-    /// `input_penalty = ..;`, g(u).
-    pub input_penalty: Option<Expr>,
+    /// `penalty = ..;`, g(x), and its tokens as written.
+    pub penalty: Option<(Expr, TokenStream)>,
+    /// `input_penalty = ..;`, g(u), and its tokens as written.
+    pub input_penalty: Option<(Expr, TokenStream)>,
     /// `dtau = ..;`
     pub dtau: Option<Expr>,
 }
@@ -111,12 +116,19 @@ const STATE_KINDS: &str =
     "`angle` (a state compared with its target modulo a full turn, as in `state { theta: angle }`)";
 
 /// `state { x, theta: angle, .. }`: the names, and those marked `angle`.
-fn states(input: ParseStream) -> syn::Result<(Vec<Ident>, Vec<Ident>)> {
+fn states(
+    input: ParseStream,
+    docs_out: &mut Vec<(Ident, Vec<Attribute>)>,
+) -> syn::Result<(Vec<Ident>, Vec<Ident>)> {
     let content;
     braced!(content in input);
     let (mut list, mut angles) = (Vec::new(), Vec::new());
     while !content.is_empty() {
+        let docs = doc_comments(&content)?;
         let name: Ident = content.parse()?;
+        if !docs.is_empty() {
+            docs_out.push((name.clone(), docs));
+        }
         if content.peek(Token![:]) {
             content.parse::<Token![:]>()?;
             let kind: Ident = content.parse().map_err(|e| {
@@ -145,12 +157,19 @@ fn states(input: ParseStream) -> syn::Result<(Vec<Ident>, Vec<Ident>)> {
 }
 
 /// `input { a, b: actuator(k = 10.0), .. }`.
-fn inputs(input: ParseStream) -> syn::Result<(Vec<Ident>, Vec<ActuatorDef>)> {
+fn inputs(
+    input: ParseStream,
+    docs_out: &mut Vec<(Ident, Vec<Attribute>)>,
+) -> syn::Result<(Vec<Ident>, Vec<ActuatorDef>)> {
     let content;
     braced!(content in input);
     let (mut list, mut actuators) = (Vec::new(), Vec::new());
     while !content.is_empty() {
+        let docs = doc_comments(&content)?;
         let name: Ident = content.parse()?;
+        if !docs.is_empty() {
+            docs_out.push((name.clone(), docs));
+        }
         if content.peek(Token![:]) {
             content.parse::<Token![:]>()?;
             let kind: Ident = content.parse()?;
@@ -220,6 +239,7 @@ impl Parse for PlantDef {
             name,
             params: Vec::new(),
             states: None,
+            name_docs: Vec::new(),
             angle_states: Vec::new(),
             inputs: None,
             actuators: Vec::new(),
@@ -228,6 +248,8 @@ impl Parse for PlantDef {
         };
         let mut seen_params = false;
         while !body.is_empty() {
+            // A doc comment before a section documents nothing generated: accepted.
+            doc_comments(&body)?;
             let key: Ident = body.parse().map_err(|e| {
                 syn::Error::new(e.span(), format!("expected a section: {SECTIONS}"))
             })?;
@@ -241,6 +263,7 @@ impl Parse for PlantDef {
                     let content;
                     braced!(content in body);
                     while !content.is_empty() {
+                        let docs = doc_comments(&content)?;
                         let name: Ident = content.parse()?;
                         content.parse::<Token![:]>().map_err(|e| {
                             syn::Error::new(
@@ -255,7 +278,11 @@ impl Parse for PlantDef {
                                 format!("`angle` marks a state, compared with its target modulo a full turn; a parameter takes a default value, as in `{name}: 1.0`, and an angle is declared in `state {{ {name}: angle }}`"),
                             ));
                         }
-                        def.params.push(ParamDef { name, default });
+                        def.params.push(ParamDef {
+                            docs,
+                            name,
+                            default,
+                        });
                         if content.is_empty() {
                             break;
                         }
@@ -266,12 +293,12 @@ impl Parse for PlantDef {
                     if def.inputs.is_some() {
                         return Err(duplicate_section(span, "input"));
                     }
-                    let (list, actuators) = inputs(&body)?;
+                    let (list, actuators) = inputs(&body, &mut def.name_docs)?;
                     def.inputs = Some((span, list));
                     def.actuators = actuators;
                 }
                 "state" => {
-                    let (list, angles) = states(&body)?;
+                    let (list, angles) = states(&body, &mut def.name_docs)?;
                     if def.states.is_some() {
                         return Err(duplicate_section(span, "state"));
                     }
@@ -310,6 +337,8 @@ impl Parse for PlantDef {
 
 impl Parse for DynStmt {
     fn parse(input: ParseStream) -> syn::Result<Self> {
+        // A `let`'s or an equation's doc comment documents no generated item.
+        doc_comments(input)?;
         if input.peek(Token![let]) {
             input.parse::<Token![let]>()?;
             let name: Ident = input.parse()?;
@@ -334,9 +363,13 @@ impl Parse for DynStmt {
             return Err(content.error("`der(..)` takes one state name"));
         }
         input.parse::<Token![=]>()?;
-        let value: Expr = input.parse()?;
+        let (value, tokens) = expr_with_tokens(input)?;
         input.parse::<Token![;]>()?;
-        Ok(DynStmt::Der { state, value })
+        Ok(DynStmt::Der {
+            state,
+            value,
+            tokens,
+        })
     }
 }
 
@@ -356,6 +389,7 @@ fn parse_cost(span: Span, input: ParseStream) -> syn::Result<CostDef> {
     };
     let mut seen_target = false;
     while !content.is_empty() {
+        doc_comments(&content)?;
         if content.peek(Token![let]) {
             content.parse::<Token![let]>()?;
             let name: Ident = content.parse()?;
@@ -377,6 +411,7 @@ fn parse_cost(span: Span, input: ParseStream) -> syn::Result<CostDef> {
             let inner;
             braced!(inner in content);
             while !inner.is_empty() {
+                doc_comments(&inner)?;
                 let name: Ident = inner.parse()?;
                 inner.parse::<Token![:]>()?;
                 let value: Expr = inner.parse()?;
@@ -397,7 +432,7 @@ fn parse_cost(span: Span, input: ParseStream) -> syn::Result<CostDef> {
                 format!("expected `=` after `{key}`, as in `{key} = ..;`"),
             )
         })?;
-        let value: Expr = content.parse()?;
+        let (value, tokens) = expr_with_tokens(&content)?;
         content.parse::<Token![;]>()?;
         let matrix = |key: &Ident, value: Expr| MatrixDef {
             key: key.clone(),
@@ -416,16 +451,22 @@ fn parse_cost(span: Span, input: ParseStream) -> syn::Result<CostDef> {
                 }
                 *slot = Some(matrix(&key, value));
             }
-            "penalty" | "input_penalty" | "dtau" => {
-                let slot = match name.as_str() {
-                    "penalty" => &mut cost.penalty,
-                    "input_penalty" => &mut cost.input_penalty,
-                    _ => &mut cost.dtau,
+            "penalty" | "input_penalty" => {
+                let slot = if name == "penalty" {
+                    &mut cost.penalty
+                } else {
+                    &mut cost.input_penalty
                 };
                 if slot.is_some() {
                     return Err(twice());
                 }
-                *slot = Some(value);
+                *slot = Some((value, tokens));
+            }
+            "dtau" => {
+                if cost.dtau.is_some() {
+                    return Err(twice());
+                }
+                cost.dtau = Some(value);
             }
             _ => {
                 return Err(syn::Error::new(
@@ -438,7 +479,30 @@ fn parse_cost(span: Span, input: ParseStream) -> syn::Result<CostDef> {
     Ok(cost)
 }
 
-/// The span of an expression, for errors.
-pub fn span_of(e: &Expr) -> Span {
-    e.span()
+/// The doc comments (`/// ..`) before an item of a block; any other attribute is an
+/// error.
+fn doc_comments(input: ParseStream) -> syn::Result<Vec<Attribute>> {
+    let attrs = input.call(Attribute::parse_outer)?;
+    for a in &attrs {
+        if !a.path().is_ident("doc") {
+            return Err(syn::Error::new_spanned(
+                a,
+                "only doc comments (`/// ..`) may precede an item here",
+            ));
+        }
+    }
+    Ok(attrs)
+}
+
+/// An expression and the tokens it was parsed from, read once: the tokens serve the
+/// docs, without a walk of the (possibly deep) tree.
+fn expr_with_tokens(input: ParseStream) -> syn::Result<(Expr, TokenStream)> {
+    let fork = input.fork();
+    let value: Expr = input.parse()?;
+    let mut tokens = TokenStream::new();
+    while fork.cursor() != input.cursor() && !fork.is_empty() {
+        let tt: TokenTree = fork.parse()?;
+        tokens.extend([tt]);
+    }
+    Ok((value, tokens))
 }

@@ -10,6 +10,7 @@ use crate::diff::tangents;
 use crate::errors::Ctxt;
 use crate::graph::{Binary, Graph, Id, Node, Unary, Var};
 use crate::lower::Model;
+use crate::span::SpanRange;
 
 /// Every expression the generated plant evaluates, as nodes of the model's graph.
 pub struct Derived {
@@ -58,19 +59,17 @@ impl Derived {
     }
 }
 
-/// Splits the top-level sum `id` into signed terms.
+/// Splits the top-level sum `id` into signed terms, in order (iteratively: a sum of n
+/// terms is a tree n deep).
 fn summands(g: &Graph, id: Id, sign: bool, out: &mut Vec<(bool, Id)>) {
-    match g.node(id) {
-        Node::Binary(Binary::Add, a, b) => {
-            summands(g, a, sign, out);
-            summands(g, b, sign, out);
+    let mut stack = vec![(id, sign)];
+    while let Some((id, sign)) = stack.pop() {
+        match g.node(id) {
+            Node::Binary(Binary::Add, a, b) => stack.extend([(b, sign), (a, sign)]),
+            Node::Binary(Binary::Sub, a, b) => stack.extend([(b, !sign), (a, sign)]),
+            Node::Unary(Unary::Neg, a) => stack.push((a, !sign)),
+            _ => out.push((sign, id)),
         }
-        Node::Binary(Binary::Sub, a, b) => {
-            summands(g, a, sign, out);
-            summands(g, b, !sign, out);
-        }
-        Node::Unary(Unary::Neg, a) => summands(g, a, !sign, out),
-        _ => out.push((sign, id)),
     }
 }
 
@@ -88,7 +87,7 @@ fn resum(g: &mut Graph, terms: &[(bool, Id)]) -> Id {
 
 /// Finds the smallest subterm of `root` that is not affine in input `j`, and where it
 /// came from in the source.
-fn nonaffine_term(model: &mut Model, root: Id, j: usize) -> Option<proc_macro2::TokenStream> {
+fn nonaffine_term(model: &mut Model, root: Id, j: usize) -> Option<SpanRange> {
     let cone = model.graph.cone(&[root]);
     let d = tangents(&mut model.graph, &cone, &[Var::Input(j)]);
     let bad: HashMap<Id, bool> = cone
@@ -107,14 +106,14 @@ fn nonaffine_term(model: &mut Model, root: Id, j: usize) -> Option<proc_macro2::
     // that came from the source.
     for start in minimal {
         if let Some(s) = model.spans.get(&start) {
-            return Some(s.clone());
+            return Some(*s);
         }
         if let Some(s) = cone
             .iter()
             .filter(|&&p| bad[&p] && p > start && model.graph.cone(&[p]).contains(&start))
             .find_map(|p| model.spans.get(p))
         {
-            return Some(s.clone());
+            return Some(*s);
         }
     }
     None
@@ -134,8 +133,7 @@ pub fn derive(model: &mut Model, cx: &mut Ctxt) -> Derived {
     for (i, row) in h.iter().enumerate() {
         for (j, &hij) in row.iter().enumerate() {
             if model.graph.deps(hij).inputs != 0 {
-                let term = nonaffine_term(model, f[i], j)
-                    .unwrap_or_else(|| model.equation_spans[i].clone());
+                let term = nonaffine_term(model, f[i], j).unwrap_or(model.equation_spans[i]);
                 let (u, s) = (&model.inputs[j], &model.states[i]);
                 cx.error_at(
                     term,

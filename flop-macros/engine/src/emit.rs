@@ -17,6 +17,11 @@ use crate::lower::Model;
 use crate::ops::{Form, Prec};
 use crate::plan::{BodyPlan, Plan};
 
+/// The deepest an emitted expression nests, in operators, before an inner part is
+/// named by a `let`: deep enough for any expression a person writes (the models' run
+/// to 9), shallow enough that rustc never recurses deeply on generated code.
+const MAX_INLINE_DEPTH: usize = 32;
+
 /// Names the generated functions use for their own arguments and results.
 const INTERNAL: &[&str] = &["state", "input", "out", "self", "Self"];
 
@@ -34,6 +39,8 @@ struct Body<'a> {
     /// user's `let` names.
     reserved: HashSet<String>,
     names: HashMap<Id, Ident>,
+    /// The rendering of each inlined node not yet taken by its parent.
+    inline: HashMap<Id, (TokenStream, Prec)>,
     used: HashSet<String>,
     counter: usize,
 }
@@ -76,6 +83,7 @@ impl<'a> Body<'a> {
             local_names,
             reserved,
             names: HashMap::new(),
+            inline: HashMap::new(),
             used: HashSet::new(),
             counter: 0,
         }
@@ -119,6 +127,11 @@ impl<'a> Body<'a> {
 
     /// The `let` statements computing every shared node of `roots`, and one expression
     /// per root.
+    ///
+    /// Iterative, in id order (children first): a node that is inlined is rendered
+    /// once, into its single parent, so the work is linear in the size of the code,
+    /// and no expression nests deeper than [`MAX_INLINE_DEPTH`] operators (a deeper one
+    /// is named by a `let`), so neither this nor rustc recurses deeply on a long sum.
     fn emit(&mut self, roots: &[Id]) -> (Vec<TokenStream>, Vec<TokenStream>) {
         let g = &self.model.graph;
         let cone = g.cone(roots);
@@ -132,17 +145,22 @@ impl<'a> Body<'a> {
             *uses.entry(*r).or_default() += 1;
         }
         let mut lets = Vec::new();
+        let mut depth: HashMap<Id, usize> = HashMap::new();
         for &id in &cone {
             let node = g.node(id);
             let shared = uses.get(&id).copied().unwrap_or(0) > 1;
-            let materialise = match node {
-                Node::Const(_) => false,
+            let mut materialise = match node {
+                Node::Const(_) => continue,
                 Node::Var(_) | Node::Select { .. } => true,
                 _ => shared || self.hint(id).is_some(),
             };
-            if !materialise {
-                continue;
-            }
+            let inline_depth = 1 + node
+                .children()
+                .iter()
+                .map(|c| depth.get(c).copied().unwrap_or(0))
+                .max()
+                .unwrap_or(0);
+            materialise |= inline_depth > MAX_INLINE_DEPTH;
             let (name, value) = match node {
                 Node::Var(v) => {
                     let name = format_ident!("{}", self.var_name(v));
@@ -162,6 +180,12 @@ impl<'a> Body<'a> {
                     };
                     (name, value)
                 }
+                _ if !materialise => {
+                    let rendered = self.render_node(node);
+                    self.inline.insert(id, rendered);
+                    depth.insert(id, inline_depth);
+                    continue;
+                }
                 _ => {
                     let hint = self.hint(id).cloned();
                     let name = self.fresh(hint.as_deref());
@@ -176,15 +200,22 @@ impl<'a> Body<'a> {
         (lets, exprs)
     }
 
-    /// Renders a reference to `id`: its name if it has one, else its expression.
-    fn render(&self, id: Id) -> (TokenStream, Prec) {
+    /// Renders a reference to `id`: its name if it has one, a constant, or the
+    /// expression rendered for its single use.
+    fn render(&mut self, id: Id) -> (TokenStream, Prec) {
         if let Some(name) = self.names.get(&id) {
             return (quote!(#name), Prec::Atom);
         }
-        self.render_node(self.model.graph.node(id))
+        if let Some(rendered) = self.inline.remove(&id) {
+            return rendered;
+        }
+        // Constants (rendered at each use), and, by construction never, a node not
+        // rendered yet.
+        let node = self.model.graph.node(id);
+        self.render_node(node)
     }
 
-    fn at_least(&self, id: Id, min: Prec) -> TokenStream {
+    fn at_least(&mut self, id: Id, min: Prec) -> TokenStream {
         let (t, p) = self.render(id);
         if p >= min {
             t
@@ -193,7 +224,7 @@ impl<'a> Body<'a> {
         }
     }
 
-    fn render_node(&self, node: Node) -> (TokenStream, Prec) {
+    fn render_node(&mut self, node: Node) -> (TokenStream, Prec) {
         match node {
             Node::Const(bits) => render_const(f64::from_bits(bits)),
             Node::Var(v) => {
@@ -330,6 +361,20 @@ fn matrix(model: &Model, plan: &BodyPlan, rows: usize, cols: usize) -> TokenStre
     }
 }
 
+/// The text of a `#[doc = ".."]` attribute.
+fn doc_text(attr: &syn::Attribute) -> Option<String> {
+    match &attr.meta {
+        syn::Meta::NameValue(nv) => match &nv.value {
+            syn::Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Str(s),
+                ..
+            }) => Some(s.value()),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
 fn doc_lines(lines: &[String]) -> TokenStream {
     let docs = lines.iter().map(|l| quote!(#[doc = #l]));
     quote!(#(#docs)*)
@@ -395,6 +440,19 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
     let mut equations: Vec<String> = vec![" Dynamics, as written:".into(), String::new()];
     equations.extend(model.equations.iter().map(|e| format!(" - `{e}`")));
     let equations_doc = doc_lines(&equations);
+    // The doc comments of states and inputs, as a list in the plant's docs.
+    let mut named: Vec<String> = Vec::new();
+    for (name, attrs) in &model.name_docs {
+        let text: Vec<String> = attrs.iter().filter_map(doc_text).collect();
+        named.push(format!(" - `{name}`: {}", text.join(" ").trim()));
+    }
+    if !named.is_empty() {
+        named.splice(
+            0..0,
+            [String::new(), " States and inputs:".into(), String::new()],
+        );
+    }
+    let names_doc = doc_lines(&named);
 
     let structured_solve = crate::solve::emit_shifted(&plan.shifted_solve);
 
@@ -422,6 +480,7 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
         #(#attrs)*
         #[doc = ""]
         #equations_doc
+        #names_doc
         #[derive(Clone, Copy, Debug, Default, PartialEq)]
         #vis struct #name {
             /// The plant's parameters: runtime values, never differentiated.
@@ -571,9 +630,19 @@ fn params_impl(model: &Model) -> TokenStream {
         .f
         .iter()
         .fold(0u128, |acc, &id| acc | model.graph.deps(id).params);
-    let names = model.params.iter().map(|(n, _)| n.to_string());
-    let reads = (0..model.params.len()).map(|i| in_dynamics & (1u128 << i) != 0);
-    let fields: Vec<&Ident> = model.params.iter().map(|(n, _)| n).collect();
+    let params = unique_params(model);
+    let index_of = |name: &Ident| {
+        model
+            .params
+            .iter()
+            .position(|(n, _)| n == name)
+            .unwrap_or(0)
+    };
+    let names = params.iter().map(|(n, _, _)| n.to_string());
+    let reads = params
+        .iter()
+        .map(|(n, _, _)| in_dynamics & (1u128 << index_of(n)) != 0);
+    let fields: Vec<&Ident> = params.iter().map(|&(n, _, _)| n).collect();
     let index: Vec<Literal> = (0..fields.len()).map(Literal::usize_unsuffixed).collect();
     quote! {
         #[automatically_derived]
@@ -670,53 +739,62 @@ fn scalar_fn(model: &Model, plan: &BodyPlan) -> TokenStream {
     quote! { #(#lets)* #e }
 }
 
-/// The parameter struct alone: what the stub emits after an error, so that the rest of
-/// the user's crate still finds the types.
+/// Each parameter once (after a duplicate declaration, which is an error, the stub
+/// must still compile), with its default and doc comments.
+fn unique_params(model: &Model) -> Vec<(&Ident, f64, &[syn::Attribute])> {
+    let mut out: Vec<(&Ident, f64, &[syn::Attribute])> = Vec::new();
+    for (i, (name, v)) in model.params.iter().enumerate() {
+        if !out.iter().any(|(n, _, _)| *n == name) {
+            let docs = model.param_docs.get(i).map_or(&[][..], Vec::as_slice);
+            out.push((name, *v, docs));
+        }
+    }
+    out
+}
+
+/// The parameter struct.
 pub fn params_items(model: &Model) -> TokenStream {
     let vis = &model.vis;
     let params_name = format_ident!("{}Params", model.name);
-    let fields = model.params.iter().map(|(n, _)| n);
-    let defaults = model.params.iter().map(|(n, v)| {
-        let v = render_const(*v).0;
+    let params = unique_params(model);
+    let fields = params.iter().map(|&(n, _, _)| n);
+    let defaults = params.iter().map(|&(n, v, _)| {
+        let v = render_const(v).0;
         quote!(#n: #v)
     });
-    let docs = model
-        .params
-        .iter()
-        .map(|(n, v)| format!(" `{n}`, default {v}."));
+    // The user's doc comment, then the default.
+    let docs = params.iter().map(|&(n, v, user)| {
+        let default = if user.is_empty() {
+            format!(" `{n}`, default {v}.")
+        } else {
+            format!(" Default {v}.")
+        };
+        let blank = (!user.is_empty()).then(|| quote!(#[doc = ""]));
+        quote!(#(#user)* #blank #[doc = #default])
+    });
     let doc = format!(
         " Parameters of [`{}`], with the defaults declared in `params`.",
         model.name
     );
+    // The plant's lint attributes (`#[allow(non_snake_case)]` for a parameter `I`)
+    // reach the parameter struct too.
+    let lints = model.attrs.iter().filter(|a| {
+        ["allow", "warn", "deny", "forbid", "expect"]
+            .iter()
+            .any(|l| a.path().is_ident(l))
+    });
     quote! {
         #[doc = #doc]
         #[derive(Clone, Copy, Debug, PartialEq)]
+        #(#lints)*
         #vis struct #params_name {
-            #(#[doc = #docs] pub #fields: f64,)*
+            #(#docs pub #fields: f64,)*
         }
 
         impl ::core::default::Default for #params_name {
             fn default() -> Self {
                 Self { #(#defaults),* }
             }
-        }
-    }
-}
-
-/// The stub emitted next to the errors: the plant and params structs without the
-/// `Plant` impl.
-pub fn stub(model: &Model) -> TokenStream {
-    let name = &model.name;
-    let vis = &model.vis;
-    let params_name = format_ident!("{}Params", name);
-    let params = params_items(model);
-    quote! {
-        #params
-        /// The plant could not be generated; see the errors above.
-        #[derive(Clone, Copy, Debug, Default, PartialEq)]
-        #vis struct #name {
-            /// The plant's parameters.
-            pub params: #params_name,
         }
     }
 }

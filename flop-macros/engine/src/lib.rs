@@ -36,6 +36,7 @@ pub mod ops;
 pub mod plan;
 pub mod reciprocal;
 pub mod solve;
+pub mod span;
 
 use proc_macro2::TokenStream;
 
@@ -65,6 +66,7 @@ pub type Failure = (Vec<syn::Error>, Option<Box<Model>>);
 /// Parses, lowers and differentiates a plant. On failure, returns every error found,
 /// and the model when it got that far (for the stub).
 pub fn analyse(input: TokenStream) -> Result<Analysis, Failure> {
+    span::check_nesting(&input).map_err(|e| (vec![e], None))?;
     let def: ast::PlantDef = syn::parse2(input).map_err(|e| (vec![e], None))?;
     let checked = errors::collect(|cx| {
         let mut model = lower::lower(def, cx)?;
@@ -90,7 +92,10 @@ pub fn expand(input: TokenStream) -> TokenStream {
         }
         Err((errors, model)) => {
             let errors = errors.iter().map(syn::Error::to_compile_error);
-            let stub = model.as_deref().map(emit::stub);
+            let stub = model.map(|mut model| {
+                let plan = plan::stub(&mut model);
+                emit::emit(&model, &plan)
+            });
             quote::quote! { #(#errors)* #stub }
         }
     }

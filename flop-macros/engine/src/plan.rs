@@ -63,6 +63,39 @@ pub struct Plan {
     pub has_input_penalty: bool,
 }
 
+/// The plan of the stub emitted beside errors: every function of the successful
+/// expansion, each evaluating zeros, so that the user's code that uses the plant
+/// (`Name::new`, `default_cost`, the `Plant` and `PlantParams` traits) still compiles
+/// and only the real errors are shown.
+pub fn stub(model: &mut Model) -> Plan {
+    let (n, m) = (model.states.len(), model.inputs.len());
+    let zero = model.graph.constant(0.0);
+    let zeros = |len: usize| BodyPlan {
+        roots: vec![zero; len],
+        names: HashMap::new(),
+    };
+    let none = vec![vec![false; n]; n];
+    Plan {
+        dynamics: zeros(n),
+        drift: zeros(n),
+        offset: zeros(n),
+        input_matrix: zeros(n * m),
+        drift_jacobian: zeros(n * n),
+        input_jacobian: zeros(n * n),
+        penalty: zeros(1),
+        penalty_gradient: zeros(n),
+        input_penalty: zeros(1),
+        input_penalty_gradient: zeros(m),
+        input_penalty_hessian: zeros(m * m),
+        fused: zeros(n + n * n + n * m + n),
+        relinearised: None,
+        shifted_solve: solve::plan_shifted(&none),
+        weighted_solve: solve::plan_weighted(&none, &vec![false; n]),
+        input_rows: vec![false; n],
+        has_input_penalty: false,
+    }
+}
+
 /// Plans every generated function of `model`; the rewrites add nodes to its graph.
 pub fn plan(model: &mut Model, derived: &Derived) -> Plan {
     let n = model.states.len();

@@ -2,12 +2,13 @@
 //! `thrust` a state driven by a new input `thrust_cmd`, through
 //! der(thrust) = thrust_k · (thrust_cmd − thrust), with a new parameter `thrust_k`.
 
-use quote::{format_ident, ToTokens};
+use quote::format_ident;
 use syn::Ident;
 
 use super::Lowerer;
 use crate::ast::ActuatorDef;
 use crate::graph::{Id, Var};
+use crate::span::SpanRange;
 
 /// An input declared as an actuator, after desugaring.
 pub(super) struct Actuator {
@@ -30,11 +31,12 @@ pub(super) fn desugar(
 ) -> Vec<Actuator> {
     let mut actuators = Vec::new();
     for act in defs {
+        let before = lw.cx.count();
         let k = lw.constant(
             &act.k,
             &format!("the rate `k` of the actuator `{}`", act.input),
         );
-        if !(k > 0.0) {
+        if lw.cx.count() == before && !(k > 0.0) {
             lw.error_at(&act.k, format!("an actuator's rate must be > 0, found {k}"));
         }
         let Some(j) = inputs.iter().position(|i| *i == act.input) else {
@@ -62,7 +64,7 @@ pub(super) fn equation(
     states: &[Ident],
     inputs: &[Ident],
     params: &[(Ident, f64)],
-) -> (Id, String, proc_macro2::TokenStream) {
+) -> (Id, String, SpanRange) {
     let q = lw.graph.var(Var::State(a.state));
     let cmd = lw.graph.var(Var::Input(a.input));
     let k = lw.graph.var(Var::Param(a.param));
@@ -70,5 +72,5 @@ pub(super) fn equation(
     let rate = lw.graph.mul(k, lag);
     let (name, cmd_name, k_name) = (&states[a.state], &inputs[a.input], &params[a.param].0);
     let text = format!("der({name}) = {k_name} * ({cmd_name} - {name})   (actuator)");
-    (rate, text, name.to_token_stream())
+    (rate, text, SpanRange::single(name.span()))
 }

@@ -69,9 +69,9 @@ pub(super) fn lower_cost(
     }
     let zero = lw.graph.constant(0.0);
     lw.context = Context::Penalty;
-    let penalty = c.penalty.as_ref().map_or(zero, |e| lw.expr(e));
+    let penalty = c.penalty.as_ref().map_or(zero, |(e, _)| lw.expr(e));
     lw.context = Context::InputPenalty;
-    let input_penalty = c.input_penalty.as_ref().map_or(zero, |e| lw.expr(e));
+    let input_penalty = c.input_penalty.as_ref().map_or(zero, |(e, _)| lw.expr(e));
     CostModel {
         target,
         q,
@@ -80,8 +80,8 @@ pub(super) fn lower_cost(
         dtau,
         penalty,
         input_penalty,
-        penalty_text: c.penalty.as_ref().map(text_of),
-        input_penalty_text: c.input_penalty.as_ref().map(text_of),
+        penalty_text: c.penalty.as_ref().map(|(_, t)| text_of(t)),
+        input_penalty_text: c.input_penalty.as_ref().map(|(_, t)| text_of(t)),
     }
 }
 
@@ -124,9 +124,17 @@ fn lower_dtau(lw: &mut Lowerer, c: &CostDef) -> f64 {
             1.0
         }
         Some(e) => {
+            let before = lw.cx.count();
             let v = lw.constant(e, "`dtau`");
-            if !(v > 0.0) {
+            if lw.cx.count() > before {
+                // Already reported (not a number): no second error about its value.
+            } else if !(v > 0.0) {
                 lw.error_at(e, format!("`dtau` must be > 0, found {v}"));
+            } else if !(1.0 / v).is_finite() {
+                lw.error_at(
+                    e,
+                    format!("`dtau` = {v:e} is too small: 1/dtau, the gain of G = −I/Δτ, overflows an f64; take dtau ≥ 1e-300"),
+                );
             }
             v
         }

@@ -1,8 +1,6 @@
 //! The `dynamics` block: one `der(state) = ..;` per state (the actuators' are
 //! generated), with `let`s and references to earlier equations.
 
-use proc_macro2::TokenStream;
-use quote::ToTokens;
 use syn::Ident;
 
 use super::actuators::{self, Actuator};
@@ -11,6 +9,7 @@ use super::text::text_of;
 use super::Lowerer;
 use crate::ast::{DynStmt, PlantDef};
 use crate::graph::{Id, Node};
+use crate::span::SpanRange;
 
 /// The lowered equations, in state order.
 pub(super) struct Equations {
@@ -19,7 +18,7 @@ pub(super) struct Equations {
     /// Each equation's source text.
     pub equations: Vec<String>,
     /// The tokens of each equation's right side.
-    pub equation_spans: Vec<TokenStream>,
+    pub equation_spans: Vec<SpanRange>,
 }
 
 /// Lowers the `dynamics` block: checks that every state has exactly one equation and
@@ -38,7 +37,7 @@ pub(super) fn lower_dynamics(
     lw.scope = declared.base.clone();
     lw.context = Context::Dynamics;
     let mut equations = vec![String::new(); states.len()];
-    let mut equation_spans = vec![def.name.to_token_stream(); states.len()];
+    let mut equation_spans = vec![SpanRange::single(def.name.span()); states.len()];
     for a in actuators {
         let (rate, text, span) = actuators::equation(lw, a, states, inputs, params);
         lw.ders[a.state] = Some(rate);
@@ -59,7 +58,11 @@ pub(super) fn lower_dynamics(
                         let id = lw.expr(value);
                         lw.bind_let(declared, name, id);
                     }
-                    DynStmt::Der { state, value } => {
+                    DynStmt::Der {
+                        state,
+                        value,
+                        tokens,
+                    } => {
                         let id = lw.expr(value);
                         match states.iter().position(|s| s == state) {
                             None => {
@@ -89,8 +92,8 @@ pub(super) fn lower_dynamics(
                             }
                             Some(i) => {
                                 lw.ders[i] = Some(id);
-                                equations[i] = format!("der({state}) = {}", text_of(value));
-                                equation_spans[i] = value.to_token_stream();
+                                equations[i] = format!("der({state}) = {}", text_of(tokens));
+                                equation_spans[i] = SpanRange::of(value);
                                 if !matches!(lw.graph.node(id), Node::Var(_) | Node::Const(_)) {
                                     lw.hints.entry(id).or_insert(format!("der_{state}"));
                                 }

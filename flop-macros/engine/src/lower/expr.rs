@@ -11,6 +11,7 @@ use super::scope::Context;
 use super::Lowerer;
 use crate::graph::{Binary, Cmp, Id};
 use crate::ops::{self, Function};
+use crate::span::SpanRange;
 
 /// The largest |n| accepted in `powi(n)`.
 const MAX_POWI: i32 = 1024;
@@ -36,7 +37,7 @@ impl Lowerer<'_> {
     fn noted(&mut self, id: Id, source: &Expr) -> Id {
         self.spans
             .entry(id)
-            .or_insert_with(|| source.to_token_stream());
+            .or_insert_with(|| SpanRange::of(source));
         id
     }
 
@@ -81,15 +82,9 @@ impl Lowerer<'_> {
                 }
                 _ => self.error(u.op.span(), "only unary minus is supported here"),
             },
+            Expr::Binary(b) if arithmetic(&b.op).is_some() => self.binary_chain(e),
             Expr::Binary(b) => self.binary(b),
-            Expr::MethodCall(m) => {
-                if m.turbofish.is_some() {
-                    return self.error_at(&m.turbofish, "type arguments are not supported here");
-                }
-                let mut args: Vec<&Expr> = vec![&m.receiver];
-                args.extend(m.args.iter());
-                self.call(&m.method, &args, e)
-            }
+            Expr::MethodCall(_) => self.method_chain(e),
             Expr::Call(c) => {
                 let Expr::Path(p) = &*c.func else {
                     return self.error_at(&c.func, "expected a function name");
@@ -107,7 +102,7 @@ impl Lowerer<'_> {
                     return self.der_reference(c);
                 }
                 let args: Vec<&Expr> = c.args.iter().collect();
-                self.call(ident, &args, e)
+                self.call(ident, None, &args, SpanRange::of(e))
             }
             Expr::If(i) => self.conditional(i),
             Expr::Block(b) if b.block.stmts.len() == 1 => match &b.block.stmts[0] {
@@ -121,6 +116,54 @@ impl Lowerer<'_> {
             ),
         };
         self.noted(id, e)
+    }
+
+    /// `a + b - c * d ..`: the left spine of a chain of arithmetic operators, walked
+    /// without recursion (a sum of n terms is a tree n deep).
+    fn binary_chain(&mut self, e: &Expr) -> Id {
+        let mut spine = Vec::new();
+        let mut leftmost = e;
+        while let Expr::Binary(b) = leftmost {
+            let Some(op) = arithmetic(&b.op) else {
+                break;
+            };
+            spine.push((op, b));
+            leftmost = &b.left;
+        }
+        let start = SpanRange::of(leftmost);
+        let mut acc = self.expr(leftmost);
+        for (op, b) in spine.into_iter().rev() {
+            let r = self.expr(&b.right);
+            acc = self.graph.build_binary(op, acc, r);
+            self.spans
+                .entry(acc)
+                .or_insert_with(|| start.to(SpanRange::of(&b.right)));
+        }
+        acc
+    }
+
+    /// `x.sin().powi(2) ..`: the receiver spine of a chain of method calls, walked
+    /// without recursion.
+    fn method_chain(&mut self, e: &Expr) -> Id {
+        let mut spine = Vec::new();
+        let mut receiver = e;
+        while let Expr::MethodCall(m) = receiver {
+            spine.push(m);
+            receiver = &m.receiver;
+        }
+        let start = SpanRange::of(receiver);
+        let mut acc = self.expr(receiver);
+        for m in spine.into_iter().rev() {
+            let whole = start.to(SpanRange::single(m.paren_token.span.close()));
+            if let Some(t) = &m.turbofish {
+                acc = self.error_at(t, "type arguments are not supported here");
+            } else {
+                let args: Vec<&Expr> = m.args.iter().collect();
+                acc = self.call(&m.method, Some(acc), &args, whole);
+            }
+            self.spans.entry(acc).or_insert(whole);
+        }
+        acc
     }
 
     fn binary(&mut self, b: &syn::ExprBinary) -> Id {
@@ -177,7 +220,8 @@ impl Lowerer<'_> {
         }
     }
 
-    fn call(&mut self, name: &Ident, args: &[&Expr], whole: &Expr) -> Id {
+    /// `name(args..)`, or `receiver.name(args..)` with the receiver lowered already.
+    fn call(&mut self, name: &Ident, receiver: Option<Id>, args: &[&Expr], whole: SpanRange) -> Id {
         let fname = name.to_string();
         let Some(info) = ops::function(&fname) else {
             let hint = match fname.as_str() {
@@ -195,7 +239,8 @@ impl Lowerer<'_> {
             );
         };
         let arity = info.arity;
-        if args.len() != arity {
+        let given = args.len() + usize::from(receiver.is_some());
+        if given != arity {
             let form = if arity == 1 {
                 format!("`a.{fname}()` or `{fname}(a)`")
             } else {
@@ -206,25 +251,28 @@ impl Lowerer<'_> {
                 format!("`{fname}` takes {arity} argument(s): write {form}"),
             );
         }
+        // The first argument, lowered, and the others.
+        let (a, rest) = match receiver {
+            Some(id) => (id, args),
+            None => (self.expr(args[0]), &args[1..]),
+        };
         if info.function == Function::Powi {
-            let a = self.expr(args[0]);
-            return match integer_literal(args[1]) {
+            return match integer_literal(rest[0]) {
                 Some(n) if n.abs() <= MAX_POWI => self.graph.powi(a, n),
                 Some(_) => self.error_at(
-                    args[1],
+                    rest[0],
                     format!("`powi` exponents are limited to ±{MAX_POWI}; use `powf` for larger ones"),
                 ),
                 None => self.error_at(
-                    args[1],
+                    rest[0],
                     "`powi` takes an integer literal exponent, as in `a.powi(2)`; use `powf` for a real exponent",
                 ),
             };
         }
-        let a = self.expr(args[0]);
         if let Function::Unary(op) = info.function {
             return self.graph.unary(op, a);
         }
-        let b = self.expr(args[1]);
+        let b = self.expr(rest[0]);
         match info.function {
             Function::Binary(op) => self.graph.binary(op, a, b),
             Function::Min => self.graph.select(Cmp::Lt, a, b, a, b),
@@ -295,6 +343,17 @@ impl Lowerer<'_> {
                 0.0
             }
         }
+    }
+}
+
+/// The graph operator of `+ - * /`.
+fn arithmetic(op: &BinOp) -> Option<Binary> {
+    match op {
+        BinOp::Add(_) => Some(Binary::Add),
+        BinOp::Sub(_) => Some(Binary::Sub),
+        BinOp::Mul(_) => Some(Binary::Mul),
+        BinOp::Div(_) => Some(Binary::Div),
+        _ => None,
     }
 }
 

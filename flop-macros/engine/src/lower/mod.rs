@@ -20,7 +20,7 @@ mod text;
 
 use std::collections::HashMap;
 
-use proc_macro2::TokenStream;
+use crate::span::SpanRange;
 use syn::Ident;
 
 use crate::ast::PlantDef;
@@ -39,6 +39,10 @@ pub struct Model {
     pub name: Ident,
     /// Parameters and their default values.
     pub params: Vec<(Ident, f64)>,
+    /// The doc comments of each parameter (none for the actuators' rates).
+    pub param_docs: Vec<Vec<syn::Attribute>>,
+    /// The doc comments of states and inputs, by name.
+    pub name_docs: Vec<(Ident, Vec<syn::Attribute>)>,
     /// State names, in order.
     pub states: Vec<Ident>,
     /// Whether each state is an angle (`state { theta: angle }`), compared with its
@@ -53,11 +57,11 @@ pub struct Model {
     /// The source text of each `der(..) = ..` equation, in state order.
     pub equations: Vec<String>,
     /// The tokens of each `der(..)` statement's right side, in state order.
-    pub equation_spans: Vec<TokenStream>,
+    pub equation_spans: Vec<SpanRange>,
     /// Names given by the user's `let`s, used to name temporaries.
     pub hints: HashMap<Id, String>,
     /// The first source span each node came from, to point errors at terms.
-    pub spans: HashMap<Id, TokenStream>,
+    pub spans: HashMap<Id, SpanRange>,
     /// The cost settings.
     pub cost: CostModel,
 }
@@ -109,11 +113,13 @@ struct Lowerer<'a> {
     scope: Scope,
     /// Where names may be used, here.
     context: Context,
-    spans: HashMap<Id, TokenStream>,
+    spans: HashMap<Id, SpanRange>,
     hints: HashMap<Id, String>,
     states: Vec<Ident>,
     /// `der(state)` values defined so far.
     ders: Vec<Option<Id>>,
+    /// Names already reported as unknown or not allowed, with where.
+    misused: std::collections::HashSet<(String, Context)>,
 }
 
 /// Lowers a parsed plant. Errors go to `cx`; the model is returned whenever the
@@ -128,8 +134,22 @@ pub fn lower(def: PlantDef, cx: &mut Ctxt) -> Option<Model> {
         hints: HashMap::new(),
         states: Vec::new(),
         ders: Vec::new(),
+        misused: Default::default(),
     };
 
+    // A plant named like a primitive type would shadow it in the user's module (and
+    // in the generated signatures): no stub is emitted for it.
+    const PRIMITIVES: &[&str] = &[
+        "f32", "f64", "i8", "i16", "i32", "i64", "i128", "isize", "u8", "u16", "u32", "u64",
+        "u128", "usize", "bool", "char", "str",
+    ];
+    if PRIMITIVES.contains(&def.name.to_string().as_str()) {
+        lw.error(
+            def.span,
+            format!("a plant may not be named `{}`, the name of a primitive type; choose a type name such as `Pendulum`", def.name),
+        );
+        return None;
+    }
     // Parameters: defaults are folded to numbers.
     let mut params = Vec::new();
     for p in &def.params {
@@ -191,7 +211,12 @@ pub fn lower(def: PlantDef, cx: &mut Ctxt) -> Option<Model> {
         Some(c) => cost::lower_cost(&mut lw, c, &declared, &states, declared_states, m),
     };
 
+    let mut param_docs: Vec<Vec<syn::Attribute>> =
+        def.params.iter().map(|p| p.docs.clone()).collect();
+    param_docs.resize(params.len(), Vec::new());
     Some(Model {
+        param_docs,
+        name_docs: def.name_docs,
         attrs: def.attrs,
         vis: def.vis,
         name: def.name,
@@ -233,7 +258,22 @@ fn declared_list(
             );
             Vec::new()
         }
-        Some((_, s)) => s.clone(),
+        Some((_, s)) => {
+            // A name given twice in one list is reported and declared once, so that
+            // nothing else (its equation, the sizes of Q and R) counts it twice.
+            let mut unique: Vec<Ident> = Vec::new();
+            for name in s {
+                if unique.contains(name) {
+                    lw.cx.error(
+                        name.span(),
+                        format!("`{name}` is declared twice in `{what} {{ .. }}`; remove one"),
+                    );
+                } else {
+                    unique.push(name.clone());
+                }
+            }
+            unique
+        }
     }
 }
 

@@ -19,7 +19,7 @@ pub(super) enum Binding {
 }
 
 /// Where an expression sits, which decides the names it may use.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
 pub(super) enum Context {
     /// Defaults and weights: numbers only.
     Constant,
@@ -45,6 +45,16 @@ pub(super) struct Declared {
     kinds: HashMap<String, &'static str>,
     /// Parameters, states and inputs.
     pub base: Scope,
+}
+
+/// "a parameter", "a state", "an input".
+fn with_article(kind: &str) -> String {
+    let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    format!("{article} {kind}")
 }
 
 /// Names must be plain identifiers: a raw identifier (`r#type`) would become a Rust
@@ -92,7 +102,10 @@ pub(super) fn declare(
         if let Some(prev) = declared.kinds.get(&key) {
             cx.error(
                 name.span(),
-                format!("`{key}` is already declared as a {prev}; give this {kind} another name"),
+                format!(
+                    "`{key}` is already declared as {}; give this {kind} another name",
+                    with_article(prev)
+                ),
             );
         } else {
             declared.kinds.insert(key.clone(), kind);
@@ -108,6 +121,20 @@ impl Lowerer<'_> {
     pub(super) fn lookup(&mut self, ident: &Ident) -> Id {
         let name = ident.to_string();
         let span = ident.span();
+        // A name that cannot be used here is reported at its first use only.
+        if self.misused.contains(&(name.clone(), self.context)) {
+            return self.graph.constant(0.0);
+        }
+        let before = self.cx.count();
+        let id = self.resolve(&name, span);
+        if self.cx.count() > before {
+            self.misused.insert((name, self.context));
+        }
+        id
+    }
+
+    fn resolve(&mut self, name: &str, span: proc_macro2::Span) -> Id {
+        let name = name.to_string();
         let binding = self.scope.names.get(&name).copied();
         let ctx = self.context;
         let Some(binding) = binding else {
@@ -173,7 +200,10 @@ impl Lowerer<'_> {
         if let Some(kind) = declared.kinds.get(&key) {
             self.error(
                 name.span(),
-                format!("`{key}` is already declared as a {kind}; give this `let` another name"),
+                format!(
+                    "`{key}` is already declared as {}; give this `let` another name",
+                    with_article(kind)
+                ),
             );
             return;
         }

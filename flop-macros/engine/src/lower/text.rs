@@ -1,10 +1,10 @@
 //! The source text of expressions, for the doc comments of the generated code.
 
-use syn::Expr;
+use proc_macro2::TokenStream;
 
 /// The source text of an expression on one line, spaced as a person would write it
 /// (for the doc comments of the generated code).
-pub(super) fn text_of(e: &Expr) -> String {
+pub(super) fn text_of(tokens: &TokenStream) -> String {
     use proc_macro2::{Delimiter, TokenTree};
     fn walk(tokens: proc_macro2::TokenStream, out: &mut String) {
         // `prev_operand`: the previous token ends an operand, so a following `-` is
@@ -75,7 +75,7 @@ pub(super) fn text_of(e: &Expr) -> String {
         }
     }
     let mut out = String::new();
-    walk(quote::quote!(#e), &mut out);
+    walk(tokens.clone(), &mut out);
     out.split_whitespace()
         .collect::<Vec<_>>()
         .join(" ")

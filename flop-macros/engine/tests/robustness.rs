@@ -1,0 +1,112 @@
+//! Compile-time robustness: large and deep inputs expand without deep recursion (on a
+//! 1 MiB stack, an eighth of the compiler's), into code that nests no deeper than the
+//! engine's bound; input nested past `span::MAX_NESTING` gets a clear error.
+
+use flop_engine::span::MAX_NESTING;
+use proc_macro2::{Delimiter, TokenStream, TokenTree};
+
+/// Runs `f` on a thread with a 1 MiB stack.
+fn on_small_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    std::thread::Builder::new()
+        .stack_size(1 << 20)
+        .spawn(f)
+        .expect("thread")
+        .join()
+        .expect("no stack overflow, no panic")
+}
+
+/// A plant whose `der(v)` is `rate` (over x, v and the input u).
+fn plant(lets: &str, rate: &str) -> String {
+    format!(
+        "P {{ state {{ x, v }} input {{ u }} dynamics {{ {lets} der(x) = v; der(v) = {rate} + u; }} \
+         cost {{ Q = diag(1.0, 1.0); R = diag(1.0); dtau = 0.1; }} }}"
+    )
+}
+
+/// The expansion's deepest nesting of groups, and its errors' messages.
+fn expand(text: String) -> (usize, Vec<String>) {
+    on_small_stack(move || {
+        let tokens: TokenStream = text.parse().expect("lexes");
+        let out = flop_engine::expand(tokens);
+        let mut errors = Vec::new();
+        let mut deepest = 0;
+        let mut stack = vec![(out.into_iter(), 0usize)];
+        while let Some((tokens, depth)) = stack.last_mut() {
+            let depth = *depth;
+            deepest = deepest.max(depth);
+            let mut next = None;
+            let mut previous_compile_error = false;
+            for tt in tokens.by_ref() {
+                if let TokenTree::Group(g) = &tt {
+                    if previous_compile_error && g.delimiter() == Delimiter::Brace {
+                        errors.push(g.stream().to_string());
+                    }
+                    next = Some((g.stream().into_iter(), depth + 1));
+                    break;
+                }
+                previous_compile_error = matches!(&tt, TokenTree::Ident(i) if i == "compile_error")
+                    || (previous_compile_error
+                        && matches!(&tt, TokenTree::Punct(p) if p.as_char() == '!'));
+            }
+            match next {
+                Some(n) => stack.push(n),
+                None => {
+                    stack.pop();
+                }
+            }
+        }
+        (deepest, errors)
+    })
+}
+
+/// The generated code nests groups a few levels for its items, plus at most the
+/// engine's expression depth bound.
+const DEEPEST_OUTPUT: usize = 48;
+
+#[test]
+fn a_sum_of_5000_terms_expands_shallow() {
+    let terms: Vec<String> = (1..=5000)
+        .map(|j| format!("{}.0 * (x * {j}.0 + v).sin()", j % 7 + 1))
+        .collect();
+    let (deepest, errors) = expand(plant("", &terms.join(" + ")));
+    assert!(errors.is_empty(), "{errors:?}");
+    assert!(deepest <= DEEPEST_OUTPUT, "{deepest}");
+}
+
+#[test]
+fn five_hundred_chained_lets_and_a_tanh_chain_of_1000_expand_shallow() {
+    let lets: String = (1..=500)
+        .map(|k| format!("let a{k} = a{} * v + x.sin();", k - 1))
+        .collect::<String>()
+        .replacen("a0", "x", 1);
+    let (deepest, errors) = expand(plant(&lets, "a500"));
+    assert!(errors.is_empty(), "{errors:?}");
+    assert!(deepest <= DEEPEST_OUTPUT, "{deepest}");
+    let chain = format!("x{}", ".tanh()".repeat(1000));
+    let (deepest, errors) = expand(plant("", &chain));
+    assert!(errors.is_empty(), "{errors:?}");
+    assert!(deepest <= DEEPEST_OUTPUT, "{deepest}");
+}
+
+#[test]
+fn nesting_up_to_the_bound_expands_and_past_it_is_a_clear_error() {
+    // The rate's parentheses sit inside the plant's braces and the dynamics' block.
+    let nested = |depth: usize| format!("{}x{}", "(".repeat(depth), ")".repeat(depth));
+    let (_, errors) = expand(plant("", &nested(MAX_NESTING - 2)));
+    assert!(errors.is_empty(), "{errors:?}");
+    let (_, errors) = expand(plant("", &nested(800)));
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert!(
+        errors[0].contains(&format!("nests more than {MAX_NESTING} levels deep")),
+        "{errors:?}"
+    );
+    let negations = format!("{}x", "- ".repeat(800));
+    let (_, errors) = expand(plant("", &negations));
+    assert!(errors[0].contains("levels deep"), "{errors:?}");
+    let chain = format!(
+        "if x < 0.0 {{ 0.0 }} {} else {{ 1.0 }}",
+        "else if x < 1.0 { 1.0 } ".repeat(800)
+    );
+    let (_, errors) = expand(plant("", &chain));
+    assert!(errors[0].contains("levels deep"), "{errors:?}");
+}
