@@ -85,6 +85,29 @@ fn sum(terms: usize) -> TokenStream {
     src.parse().expect("synthetic plant tokenises")
 }
 
+/// The cart-pole with its parameters written as literals, as a CasADi function of x
+/// alone sees them: what constant folding can reach (with parameters, nothing is
+/// constant but the literals of the equations).
+fn cartpole_literal() -> TokenStream {
+    "CartPoleLiteral { state { x, theta, v, omega } input { force } dynamics {
+        let s = theta.sin();
+        let c = theta.cos();
+        let den = 1.0 + 0.1 * s.powi(2);
+        der(x) = v;
+        der(theta) = omega;
+        der(v) = (force + 0.1 * s * (0.5 * omega.powi(2) - 9.81 * c)) / den;
+        der(omega) = (9.81 * s - c * der(v)) / 0.5;
+     } cost {
+        Q = diag(10.0, 20.0, 8.0, 0.0); R = diag(1.0);
+        penalty = -80.0 * (-0.125 * theta.powi(2)).exp()
+                + 4.0 * (-50.0 * (theta + PI).powi(2)).exp()
+                + 4.0 * (-50.0 * (theta - PI).powi(2)).exp();
+        dtau = 0.26;
+     } }"
+    .parse()
+    .expect("literal cart-pole tokenises")
+}
+
 /// The sizes of the `sum` family: the compile-time trend to 5,000 terms.
 pub const SUM_TERMS: [usize; 6] = [250, 500, 1_000, 2_000, 3_000, 5_000];
 
@@ -115,6 +138,7 @@ pub fn plants() -> Vec<Source> {
             push(file.to_string(), tokens);
         }
     }
+    push("cartpole_lit".to_string(), cartpole_literal());
     for n in [2, 4, 8, 13, 16, 24] {
         push(format!("chain{n}"), chain(n));
     }

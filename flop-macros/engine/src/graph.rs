@@ -7,6 +7,14 @@
 //! simplify as they build: constant folding, `0·a`, `1·a`, `a + 0`, `a − a`, `−(−a)`,
 //! and a canonical operand order for commutative operators. Nothing downstream ever
 //! sees a trivial node.
+//!
+//! Constants fold through products as CasADi folds them (`4 · (−50 · x)` is
+//! `−200 · x`): a negation joins a constant factor (exact); a division by a constant
+//! whose reciprocal is exact, a power of two, is a product (`x / 0.5` is `x · 2`, bit for
+//! bit); and two constant factors of a product or quotient combine when their product
+//! or quotient is exact, so that the folded expression rounds once where the written
+//! one rounds twice (the two agree within 2 ulp). Sums are never reassociated: a + (b +
+//! c) and (a + b) + c may differ in every digit.
 
 use std::collections::HashMap;
 
@@ -227,6 +235,16 @@ impl Graph {
         match (op, self.node(a)) {
             (Unary::Neg, Node::Unary(Unary::Neg, inner)) => return inner,
             (Unary::Neg, Node::Binary(Binary::Sub, p, q)) => return self.sub(q, p),
+            // −(c·a) = (−c)·a, exactly: the sign joins the constant. (Not −(c/a): 1/d
+            // and −1/d would be two divisions where −(1/d) shares one.)
+            (Unary::Neg, Node::Binary(Binary::Mul, p, q)) => {
+                for (c, x) in [(p, q), (q, p)] {
+                    if let Some(c) = self.as_const(c) {
+                        let c = self.constant(-c);
+                        return self.mul(c, x);
+                    }
+                }
+            }
             (Unary::Abs, Node::Unary(Unary::Abs, _)) => return a,
             (Unary::Abs, Node::Unary(Unary::Neg, inner)) => return self.unary(Unary::Abs, inner),
             _ => {}
@@ -273,8 +291,12 @@ impl Graph {
         self.binary(Binary::Sub, a, b)
     }
 
-    /// `a * b`, simplified.
+    /// `a * b`, simplified; constants fold through products, quotients and negations
+    /// (see [`Graph::fold_constant_product`]).
     pub fn mul(&mut self, a: Id, b: Id) -> Id {
+        if let Some(folded) = self.fold_constant_product(a, b) {
+            return folded;
+        }
         if self.is_const(a, 0.0) || self.is_const(b, 0.0) {
             return self.constant(0.0);
         }
@@ -304,7 +326,8 @@ impl Graph {
         }
     }
 
-    /// `a / b`, simplified.
+    /// `a / b`, simplified: a division by a constant whose reciprocal is exact (a power
+    /// of two) is a product, and constants fold as in [`Graph::fold_constant_product`].
     pub fn div(&mut self, a: Id, b: Id) -> Id {
         if self.is_const(b, 1.0) {
             return a;
@@ -312,10 +335,79 @@ impl Graph {
         if self.is_const(b, -1.0) {
             return self.neg(a);
         }
+        if let Some(c) = self.as_const(b) {
+            // a / c = a · (1/c) bit for bit when 1/c is exact.
+            if let Some(r) = exact_quotient(1.0, c) {
+                let r = self.constant(r);
+                return self.mul(a, r);
+            }
+            // (c₁·x) / c = (c₁/c)·x when c₁/c is exact.
+            if let Node::Binary(Binary::Mul, p, q) = self.node(a) {
+                for (k, x) in [(p, q), (q, p)] {
+                    if let Some(q) = self.as_const(k).and_then(|k| exact_quotient(k, c)) {
+                        let q = self.constant(q);
+                        return self.mul(q, x);
+                    }
+                }
+            }
+        }
+        if let Some(c) = self.as_const(a) {
+            // c / (c₂·x) = (c/c₂) / x when c/c₂ is exact.
+            if let Node::Binary(Binary::Mul, p, q) = self.node(b) {
+                for (k, x) in [(p, q), (q, p)] {
+                    if let Some(q) = self.as_const(k).and_then(|k| exact_quotient(c, k)) {
+                        let q = self.constant(q);
+                        return self.div(q, x);
+                    }
+                }
+            }
+        }
         if self.is_const(a, 0.0) && !self.is_const(b, 0.0) {
             return self.constant(0.0);
         }
         self.binary(Binary::Div, a, b)
+    }
+
+    /// Constant folding through a product `a · b` with a constant factor c (CasADi
+    /// folds the same): c · (−x) = (−c) · x (exact); c₁ · (c₂ · x) = (c₁c₂) · x and
+    /// c₁ · (c₂ / x) = (c₁c₂) / x when c₁c₂ is exact and c₂ ≠ 1 (a reciprocal 1/x is
+    /// kept, to be shared), c₁ · (x / c₂) = (c₁/c₂) · x when
+    /// c₁/c₂ is exact. The folded value rounds once where the written one rounds twice,
+    /// so the two agree within 2 ulp; products are never reassociated through a
+    /// constant that is not exact, and sums never (a + (b + c) may differ from
+    /// (a + b) + c in every digit).
+    fn fold_constant_product(&mut self, a: Id, b: Id) -> Option<Id> {
+        let (c, x) = match (self.as_const(a), self.as_const(b)) {
+            (Some(_), Some(_)) | (None, None) => return None,
+            (Some(c), None) => (c, b),
+            (None, Some(c)) => (c, a),
+        };
+        if c == 0.0 || c == 1.0 || c == -1.0 {
+            return None;
+        }
+        match self.node(x) {
+            Node::Unary(Unary::Neg, y) => {
+                let c = self.constant(-c);
+                Some(self.mul(c, y))
+            }
+            Node::Binary(Binary::Mul, p, q) => [(p, q), (q, p)].into_iter().find_map(|(k, y)| {
+                let k = exact_product(c, self.as_const(k)?)?;
+                let k = self.constant(k);
+                Some(self.mul(k, y))
+            }),
+            Node::Binary(Binary::Div, p, q) => {
+                // Not c · (1/x): a reciprocal is there to be shared (crate::reciprocal).
+                let numerator = self.as_const(p).filter(|&p| p != 1.0);
+                if let Some(k) = numerator.and_then(|p| exact_product(c, p)) {
+                    let k = self.constant(k);
+                    return Some(self.div(k, q));
+                }
+                let k = exact_quotient(c, self.as_const(q)?)?;
+                let k = self.constant(k);
+                Some(self.mul(k, p))
+            }
+            _ => None,
+        }
     }
 
     /// `a.powi(n)`, simplified.
@@ -535,6 +627,19 @@ impl Graph {
     }
 }
 
+/// a · b when it is exact (no rounding) and a normal, non-zero finite number.
+fn exact_product(a: f64, b: f64) -> Option<f64> {
+    let p = a * b;
+    (p.is_normal() && a.mul_add(b, -p) == 0.0).then_some(p)
+}
+
+/// a / b when it is exact (q · b = a with no rounding) and a normal, non-zero finite
+/// number.
+fn exact_quotient(a: f64, b: f64) -> Option<f64> {
+    let q = a / b;
+    (q.is_normal() && q.mul_add(b, -a) == 0.0).then_some(q)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -567,6 +672,45 @@ mod tests {
         let three = g.constant(3.0);
         let six = g.mul(two, three);
         assert_eq!(g.as_const(six), Some(6.0));
+    }
+
+    #[test]
+    fn constants_fold_through_products_quotients_and_signs() {
+        let mut g = Graph::new();
+        let x = g.var(Var::State(0));
+        let c = |g: &mut Graph, v: f64| g.constant(v);
+        let (four, m50, half, three) = (
+            c(&mut g, 4.0),
+            c(&mut g, -50.0),
+            c(&mut g, 0.5),
+            c(&mut g, 3.0),
+        );
+        // 4 · (−50 · x) = −200 · x.
+        let inner = g.mul(m50, x);
+        let folded = g.mul(four, inner);
+        let m200 = c(&mut g, -200.0);
+        assert_eq!(g.node(folded), Node::Binary(Binary::Mul, m200, x));
+        // x / 0.5 = x · 2, exactly; x / 3 stays a division (1/3 is not exact).
+        let two = c(&mut g, 2.0);
+        let by_half = g.div(x, half);
+        assert_eq!(g.node(by_half), Node::Binary(Binary::Mul, x, two));
+        assert!(matches!(g.div(x, three), id if g.node(id) == Node::Binary(Binary::Div, x, three)));
+        // Signs join the constant: 3 · (−x) = −3 · x = −(3 · x).
+        let nx = g.neg(x);
+        let a = g.mul(three, nx);
+        let m3 = c(&mut g, -3.0);
+        assert_eq!(g.node(a), Node::Binary(Binary::Mul, m3, x));
+        let b = g.mul(three, x);
+        assert_eq!(g.neg(b), a);
+        // 3 · (0.1 · x) is not folded: 0.3 is not 3 × 0.1 exactly.
+        let tenth = c(&mut g, 0.1);
+        let t = g.mul(tenth, x);
+        let kept = g.mul(three, t);
+        assert_eq!(g.node(kept), Node::Binary(Binary::Mul, three, t));
+        // Values agree with the unfolded evaluation (here exactly).
+        let env = |_: Var| 0.7;
+        assert_eq!(g.eval(&[folded], &env)[0], 4.0 * (-50.0 * 0.7));
+        assert_eq!(g.eval(&[by_half], &env)[0], 0.7 / 0.5);
     }
 
     #[test]
