@@ -6,7 +6,7 @@ mod common;
 
 use common::oracle::check_model;
 use common::rigid_body::RigidBody13;
-use flop_runtime::{FlopController, InputLinearisation, Plant, SVector};
+use flop_runtime::{FlopController, InputLinearisation, Plant, SMatrix, SVector};
 
 #[test]
 fn every_derivative_of_the_13_state_rigid_body_matches_num_dual() {
@@ -19,8 +19,10 @@ fn every_derivative_of_the_13_state_rigid_body_matches_num_dual() {
 fn the_re_linearised_controller_steps_the_13_state_body() {
     // h(x) is the quaternion's rotation: re-linearised every step (eq 148-150), from a
     // state off the target, the law returns finite forces that push towards it. At
-    // rest, atan2(w, u) has no derivative (0/0) and the law reports a singular system
-    // rather than a NaN.
+    // rest, atan2(w, u) has no derivative (0/0), but the fluid forces it enters,
+    // ∝ v² f(α), have the derivative 0: atan2's partials at the origin are taken as 0
+    // (docs/dsl.md, "Kinks"), so the Jacobian at rest is finite and true, and the law
+    // steps.
     let plant = RigidBody13::default();
     let mut flop = FlopController::with_linearisation(
         plant,
@@ -34,10 +36,25 @@ fn the_re_linearised_controller_steps_the_13_state_body() {
     x[7] = 0.01; // moving forward at 1 cm/s (at rest the angles of attack are 0/0)
     let mut at_rest = x;
     at_rest[7] = 0.0;
-    assert!(matches!(
-        flop.control(&at_rest),
-        Err(flop_runtime::FlopError::SingularSystem { .. })
-    ));
+    // Central differences of drag ∝ −u|u| (the drag opposes the motion) are off by
+    // O(h) where the true derivative is 0 (316 h for the pitch torque's: 3e-4 at the
+    // usual h = 1e-6): with h = 1e-9 that is 3e-7, and rounding (entries up to 147,
+    // 147 ε / h) adds up to 3e-5; measured 3.1e-6.
+    let phi = plant.drift_jacobian(&at_rest);
+    let h = 1e-9;
+    let fd = SMatrix::<f64, 13, 13>::from_fn(|i, k| {
+        let (mut p, mut m) = (at_rest, at_rest);
+        p[k] += h;
+        m[k] -= h;
+        (plant.drift(&p)[i] - plant.drift(&m)[i]) / (2.0 * h)
+    });
+    assert!(
+        (phi - fd).amax() < 3e-5,
+        "{}\n{phi}\n{fd}",
+        (phi - fd).amax()
+    );
+    let u_rest = flop.control(&at_rest).expect("a finite input at rest");
+    assert!(u_rest.iter().all(|v| v.is_finite()));
     flop.reset();
     let u = flop.control(&x).expect("a finite input");
     assert!(u.iter().all(|v| v.is_finite()));

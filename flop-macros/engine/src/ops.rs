@@ -10,7 +10,7 @@
 //! `powi`, `min` and `max` are functions of the DSL built from other nodes (a power
 //! with an integer literal, a selection); they have rows in [`SPECIAL`].
 
-use crate::graph::{Graph, Id};
+use crate::graph::{Cmp, Graph, Id};
 
 /// Operator precedence of an emitted expression, loosest first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -221,17 +221,25 @@ operators! {
     }
     /// `a.sqrt()`: d sqrt a = da / (2 sqrt a).
     Sqrt {
-        name: "sqrt", callable: true, value: f64::sqrt, form: Form::Method, kink: None,
-        tangent: |g, _, this, da| {
+        name: "sqrt", callable: true, value: f64::sqrt, form: Form::Method,
+        kink: Some("a = 0: 0 where da = 0 there (a norm `(x*x + y*y).sqrt()` at the origin, \
+                    as `hypot`), else da/0 = ±∞, the one-sided derivative"),
+        tangent: |g, a, this, da| {
             let two = g.constant(2.0);
             let d = g.mul(two, this);
-            g.div(da, d)
+            let q = g.div(da, d);
+            // if a > 0 { q } else if |da| > 0 { q } else { 0 }
+            let zero = g.constant(0.0);
+            let size = g.unary(Unary::Abs, da);
+            let at_zero = g.select(Cmp::Gt, size, zero, q, zero);
+            g.select(Cmp::Gt, a, zero, q, at_zero)
         },
     }
     /// `a.abs()`.
     Abs {
         name: "abs", callable: true, value: f64::abs, form: Form::Method,
-        kink: Some("a = 0: derivative 1, `f64::signum(0.0)`"),
+        kink: Some("a = 0: signum(a), 1 at +0 and −1 at −0: a one-sided derivative (x·|x| \
+                    comes out right, 0)"),
         tangent: |g, a, _, da| {
             let f = g.unary(Unary::Signum, a);
             g.mul(f, da)
@@ -281,7 +289,8 @@ operators! {
     /// `a / b`: d(a/b) = (da − (a/b) db) / b.
     Div {
         name: "div", callable: false, commutative: false, value: |a, b| a / b,
-        form: Form::Infix('/', Prec::Product), kink: None,
+        form: Form::Infix('/', Prec::Product),
+        kink: Some("b = 0: the value itself is not finite, and neither is the derivative"),
         tangent: |g, _, b, this, da, db| {
             let r = g.mul(this, db);
             let n = g.sub(da, r);
@@ -291,30 +300,40 @@ operators! {
     /// `a.powf(b)`.
     Powf {
         name: "powf", callable: true, commutative: false, value: f64::powf,
-        form: Form::Method, kink: None,
+        form: Form::Method,
+        kink: Some("a = 0 with an exponent that varies: b a^(b−1) da, the limit for b > 0 \
+                    (a^b ln a → 0); with a constant exponent the rule is b a^(b−1) da everywhere"),
         tangent: |g, a, b, this, da, db| {
-            if g.as_const(db) == Some(0.0) {
-                // d(a^b) = b a^(b−1) da for constant b; valid for a ≤ 0 too.
+            // d(a^b) = b a^(b−1) da for constant b; valid for a ≤ 0 too.
+            let constant_exponent = |g: &mut Graph| {
                 let one = g.constant(1.0);
                 let bm1 = g.sub(b, one);
                 let p = g.binary(Binary::Powf, a, bm1);
                 let f = g.mul(b, p);
                 g.mul(f, da)
-            } else {
-                // d(a^b) = a^b (b da / a + ln a db)
-                let l = g.unary(Unary::Ln, a);
-                let r = g.mul(l, db);
-                let q = g.mul(b, da);
-                let q = g.div(q, a);
-                let s = g.add(q, r);
-                g.mul(this, s)
+            };
+            if g.as_const(db) == Some(0.0) {
+                return constant_exponent(g);
             }
+            // d(a^b) = a^b (b da / a + ln a db) for a > 0; at a = 0 (0/0 and 0·ln 0)
+            // its limit for b > 0, b a^(b−1) da.
+            let l = g.unary(Unary::Ln, a);
+            let r = g.mul(l, db);
+            let q = g.mul(b, da);
+            let q = g.div(q, a);
+            let s = g.add(q, r);
+            let general = g.mul(this, s);
+            let at_zero = constant_exponent(g);
+            let zero = g.constant(0.0);
+            g.select(Cmp::Gt, a, zero, general, at_zero)
         },
     }
     /// `y.atan2(x)`, the first operand being y: d atan2(y, x) = (x dy − y dx) / (x² + y²).
     Atan2 {
         name: "atan2", callable: true, commutative: false, value: f64::atan2,
-        form: Form::Method, kink: None,
+        form: Form::Method,
+        kink: Some("the origin: partials 0 (atan2 has no limit there; 0 makes products that \
+                    vanish to second order, lift ∝ v² f(α), come out right)"),
         tangent: |g, a, b, _, da, db| {
             let l = g.mul(b, da);
             let r = g.mul(a, db);
@@ -322,18 +341,24 @@ operators! {
             let y2 = g.powi(a, 2);
             let x2 = g.powi(b, 2);
             let d = g.add(y2, x2);
-            g.div(n, d)
+            let q = g.div(n, d);
+            let zero = g.constant(0.0);
+            g.select(Cmp::Gt, d, zero, q, zero)
         },
     }
     /// `a.hypot(b)`: d hypot(a, b) = (a da + b db) / hypot(a, b).
     Hypot {
         name: "hypot", callable: true, commutative: true, value: f64::hypot,
-        form: Form::Method, kink: None,
+        form: Form::Method,
+        kink: Some("the origin: partials 0 (the cone has no derivative; 0 makes products \
+                    with a factor that vanishes there, tanh(v)·hypot(v, w), come out right)"),
         tangent: |g, a, b, this, da, db| {
             let l = g.mul(a, da);
             let r = g.mul(b, db);
             let n = g.add(l, r);
-            g.div(n, this)
+            let q = g.div(n, this);
+            let zero = g.constant(0.0);
+            g.select(Cmp::Gt, this, zero, q, zero)
         },
     }
 }
@@ -440,6 +465,20 @@ mod tests {
         }
         for (i, r) in BINARY.iter().enumerate() {
             assert_eq!(r.op as usize, i, "{}", r.name);
+        }
+    }
+
+    #[test]
+    fn every_kink_is_documented_in_the_dsl_reference() {
+        let docs = include_str!("../../../docs/dsl.md");
+        let table = &docs[docs.find("- **Kinks.**").expect("a Kinks section")..];
+        let table = &table[..table.find("\n- **").unwrap_or(table.len())];
+        for f in functions().filter(|f| f.kink.is_some()) {
+            assert!(
+                table.contains(&format!("`{}", f.name)),
+                "`{}` is not in the table",
+                f.name
+            );
         }
     }
 
