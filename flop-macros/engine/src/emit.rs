@@ -22,8 +22,23 @@ use crate::plan::{BodyPlan, Plan};
 /// to 9), shallow enough that rustc never recurses deeply on generated code.
 const MAX_INLINE_DEPTH: usize = 32;
 
-/// Names the generated functions use for their own arguments and results.
-const INTERNAL: &[&str] = &["state", "input", "out", "self", "Self"];
+/// Names a local may not take: the generated functions' own arguments and results, and
+/// the values of Rust's prelude (`let None = ..` would be a pattern, not a binding).
+/// A declared name among them gets `_` appended; a temporary a number.
+const INTERNAL: &[&str] = &[
+    "state",
+    "input",
+    "params",
+    "out",
+    "phi_jacobian",
+    "input_matrix",
+    "self",
+    "Self",
+    "None",
+    "Some",
+    "Ok",
+    "Err",
+];
 
 /// One function body being emitted.
 struct Body<'a> {
@@ -175,7 +190,7 @@ impl<'a> Body<'a> {
                         }
                         Var::Param(i) => {
                             let field = &self.model.params[i].0;
-                            quote!(self.params.#field)
+                            quote!(params.#field)
                         }
                     };
                     (name, value)
@@ -420,7 +435,7 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
     let relinearised = match &plan.relinearised {
         None => quote! {
             let _ = input;
-            self.fused(state)
+            fused(params, state)
         },
         Some(body) => fused_body(model, body),
     };
@@ -474,9 +489,136 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
         None => " g(u) = 0: the plant declares no `input_penalty`.".into(),
     };
 
-    quote! {
-        #params_struct
+    let vector = |k: &Literal| quote!(::flop_runtime::SVector<f64, #k>);
+    let matrix = |r: &Literal, c: &Literal| quote!(::flop_runtime::SMatrix<f64, #r, #c>);
+    let (x, u) = (vector(&n), vector(&m));
+    let fused_ty = quote!(::flop_runtime::FusedEval<#n, #m>);
+    let solved = quote!((#x, ::flop_runtime::Pivots));
+    let square = matrix(&n, &n);
+    let no_doc = quote!();
+    let table: Vec<Method> = vec![
+        Method::new(
+            "dynamics",
+            equations_doc.clone(),
+            vec![("state", quote!(&#x)), ("input", quote!(&#u))],
+            x.clone(),
+            dynamics,
+        ),
+        Method::new(
+            "drift",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            x.clone(),
+            phi,
+        ),
+        Method::new(
+            "input_matrix",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            matrix(&n, &m),
+            h,
+        ),
+        Method::new("offset", no_doc.clone(), vec![], x.clone(), offset),
+        Method::new(
+            "drift_jacobian",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            matrix(&n, &n),
+            phi_jac,
+        ),
+        Method::new(
+            "input_jacobian",
+            no_doc.clone(),
+            vec![("state", quote!(&#x)), ("input", quote!(&#u))],
+            matrix(&n, &n),
+            hu_jac,
+        ),
+        Method::new(
+            "penalty",
+            quote!(#[doc = #penalty_doc]),
+            vec![("state", quote!(&#x))],
+            quote!(f64),
+            penalty,
+        ),
+        Method::new(
+            "penalty_gradient",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            x.clone(),
+            gamma,
+        ),
+        Method::new(
+            "input_penalty",
+            quote!(#[doc = #input_penalty_doc]),
+            vec![("input", quote!(&#u))],
+            quote!(f64),
+            gu,
+        ),
+        Method::new(
+            "input_penalty_gradient",
+            no_doc.clone(),
+            vec![("input", quote!(&#u))],
+            u.clone(),
+            gu_grad,
+        ),
+        Method::new(
+            "input_penalty_hessian",
+            no_doc.clone(),
+            vec![("input", quote!(&#u))],
+            matrix(&m, &m),
+            gu_hess,
+        ),
+        Method::new(
+            "fused",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            fused_ty.clone(),
+            fused,
+        ),
+        Method::new(
+            "fused_relinearised",
+            no_doc.clone(),
+            vec![("state", quote!(&#x)), ("input", quote!(&#u))],
+            fused_ty,
+            relinearised,
+        ),
+        Method::new(
+            "solve_shifted_transpose",
+            quote! {
+                /// (Φ̃ᵀ + g I) λ = rhs by an elimination planned for this plant's sparsity,
+                /// without pivoting; returns λ, the smallest |pivot| and the size of the terms.
+            },
+            vec![
+                ("phi", quote!(&#square)),
+                ("shift", quote!(::flop_runtime::Shift)),
+                ("rhs", quote!(&#x)),
+            ],
+            solved.clone(),
+            structured_solve,
+        ),
+        Method::new(
+            "solve_weighted_system",
+            quote! {
+                /// M λ = rhs for the S-weighted law's M = Φ̃ᵀ(I − S B R₁⁻¹Bᵀ) + g I, by an
+                /// elimination planned for the pattern any S and R give this plant's Φ̃ and h;
+                /// without pivoting, returns λ, the smallest |pivot| and the size of the terms.
+            },
+            vec![("system", quote!(&#square)), ("rhs", quote!(&#x))],
+            solved,
+            weighted_solve,
+        ),
+    ];
+    let module = module_name(name);
+    // The bodies live in a module of their own: their locals are named as in the DSL,
+    // and no item of the surrounding code (a `const` named like a state) is in scope
+    // there to collide with them.
+    let module_doc = format!(
+        " The bodies of `{name}`'s functions and its parameters, in a module where no name of the surrounding code can collide with their locals."
+    );
+    let bodies = table.iter().map(|f| f.body(&params_name));
+    let methods = table.iter().map(|f| f.method(&module));
 
+    quote! {
         #(#attrs)*
         #[doc = ""]
         #equations_doc
@@ -494,9 +636,19 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
             }
         }
 
-        // `x.sin()` and friends: `f64`'s own methods with `std`, this trait's without.
-        #[allow(unused_imports)]
-        use ::flop_runtime::math::Real as _;
+        #[doc = #module_doc]
+        #[allow(unused_variables, non_snake_case, clippy::all)]
+        mod #module {
+            // `x.sin()` and friends: `f64`'s own methods with `std`, this trait's without.
+            #[allow(unused_imports)]
+            use ::flop_runtime::math::Real as _;
+
+            #params_struct
+
+            #(#bodies)*
+        }
+
+        #vis use #module::#params_name;
 
         #[automatically_derived]
         #[allow(unused_variables, clippy::all)]
@@ -506,9 +658,10 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
             const INPUT_NAMES: [&'static str; #m] = [#(#input_names),*];
             const ANGLE_STATES: [bool; #n] = [#(#angle_states),*];
             const HAS_INPUT_PENALTY: bool = #has_gu;
+            const INPUT_ROWS: [bool; #n] = [#(#input_rows),*];
+            const STRUCTURED_SOLVE: bool = true;
 
             #[inline]
-
             fn default_cost() -> ::flop_runtime::CostSpec<#n, #m> {
                 ::flop_runtime::CostSpec {
                     target: ::flop_runtime::SVector::<f64, #n>::from([#(#target),*]),
@@ -519,106 +672,95 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
                 }
             }
 
-            #equations_doc
-            #[inline]
-            fn dynamics(&self, state: &::flop_runtime::SVector<f64, #n>, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SVector<f64, #n> {
-                #dynamics
-            }
-
-            #[inline]
-
-            fn drift(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SVector<f64, #n> {
-                #phi
-            }
-
-            #[inline]
-
-            fn input_matrix(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SMatrix<f64, #n, #m> {
-                #h
-            }
-
-            #[inline]
-
-            fn offset(&self) -> ::flop_runtime::SVector<f64, #n> {
-                #offset
-            }
-
-            #[inline]
-
-            fn drift_jacobian(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SMatrix<f64, #n, #n> {
-                #phi_jac
-            }
-
-            #[inline]
-
-            fn input_jacobian(&self, state: &::flop_runtime::SVector<f64, #n>, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SMatrix<f64, #n, #n> {
-                #hu_jac
-            }
-
-            #[doc = #penalty_doc]
-            #[inline]
-            fn penalty(&self, state: &::flop_runtime::SVector<f64, #n>) -> f64 {
-                #penalty
-            }
-
-            #[inline]
-
-            fn penalty_gradient(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SVector<f64, #n> {
-                #gamma
-            }
-
-            #[doc = #input_penalty_doc]
-            #[inline]
-            fn input_penalty(&self, input: &::flop_runtime::SVector<f64, #m>) -> f64 {
-                #gu
-            }
-
-            #[inline]
-
-            fn input_penalty_gradient(&self, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SVector<f64, #m> {
-                #gu_grad
-            }
-
-            #[inline]
-
-            fn input_penalty_hessian(&self, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SMatrix<f64, #m, #m> {
-                #gu_hess
-            }
-
-            #[inline]
-
-            fn fused(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::FusedEval<#n, #m> {
-                #fused
-            }
-
-            #[inline]
-
-            fn fused_relinearised(&self, state: &::flop_runtime::SVector<f64, #n>, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::FusedEval<#n, #m> {
-                #relinearised
-            }
-
-            const INPUT_ROWS: [bool; #n] = [#(#input_rows),*];
-
-            const STRUCTURED_SOLVE: bool = true;
-
-            /// (Φ̃ᵀ + g I) λ = rhs by an elimination planned for this plant's sparsity,
-            /// without pivoting; returns λ, the smallest |pivot| and the size of the terms.
-            #[inline]
-            fn solve_shifted_transpose(&self, phi: &::flop_runtime::SMatrix<f64, #n, #n>, shift: ::flop_runtime::Shift, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
-                #structured_solve
-            }
-
-            /// M λ = rhs for the S-weighted law's M = Φ̃ᵀ(I − S B R₁⁻¹Bᵀ) + g I, by an
-            /// elimination planned for the pattern any S and R give this plant's Φ̃ and h;
-            /// without pivoting, returns λ, the smallest |pivot| and the size of the terms.
-            #[inline]
-            fn solve_weighted_system(&self, system: &::flop_runtime::SMatrix<f64, #n, #n>, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
-                #weighted_solve
-            }
+            #(#methods)*
         }
 
         #params_impl
     }
+}
+
+/// One generated function: a body in the plant's module, taking the parameters, and
+/// the `Plant` method that calls it.
+struct Method {
+    name: Ident,
+    docs: TokenStream,
+    args: Vec<(Ident, TokenStream)>,
+    ret: TokenStream,
+    body: TokenStream,
+}
+
+impl Method {
+    fn new(
+        name: &str,
+        docs: TokenStream,
+        args: Vec<(&str, TokenStream)>,
+        ret: TokenStream,
+        body: TokenStream,
+    ) -> Self {
+        Method {
+            name: format_ident!("{}", name),
+            docs,
+            args: args
+                .into_iter()
+                .map(|(a, t)| (format_ident!("{}", a), t))
+                .collect(),
+            ret,
+            body,
+        }
+    }
+
+    /// `pub fn name(params: &NameParams, args..) -> ret { body }`, in the module.
+    fn body(&self, params: &Ident) -> TokenStream {
+        let Method {
+            name,
+            docs,
+            args,
+            ret,
+            body,
+        } = self;
+        let args = args.iter().map(|(a, t)| quote!(#a: #t));
+        quote! {
+            #docs
+            #[inline]
+            pub fn #name(params: &#params, #(#args),*) -> #ret {
+                #body
+            }
+        }
+    }
+
+    /// `fn name(&self, args..) -> ret { module::name(&self.params, args..) }`.
+    fn method(&self, module: &Ident) -> TokenStream {
+        let Method {
+            name,
+            docs,
+            args,
+            ret,
+            ..
+        } = self;
+        let names = args.iter().map(|(a, _)| a);
+        let args = args.iter().map(|(a, t)| quote!(#a: #t));
+        quote! {
+            #docs
+            #[inline]
+            fn #name(&self, #(#args),*) -> #ret {
+                #module::#name(&self.params, #(#names),*)
+            }
+        }
+    }
+}
+
+/// The module of a plant's bodies: `cart_pole_equations` for `CartPole`.
+fn module_name(plant: &Ident) -> Ident {
+    let mut snake = String::new();
+    let mut previous_lower = false;
+    for ch in plant.to_string().chars() {
+        if ch.is_uppercase() && previous_lower {
+            snake.push('_');
+        }
+        previous_lower = ch.is_lowercase() || ch.is_ascii_digit();
+        snake.extend(ch.to_lowercase());
+    }
+    format_ident!("{}_equations", snake.trim_start_matches('_'))
 }
 
 /// The `PlantParams` impl: the parameters by name and index, and which of them the
@@ -752,9 +894,9 @@ fn unique_params(model: &Model) -> Vec<(&Ident, f64, &[syn::Attribute])> {
     out
 }
 
-/// The parameter struct.
+/// The parameter struct, public in the plant's module and re-exported beside the
+/// plant with the plant's visibility.
 pub fn params_items(model: &Model) -> TokenStream {
-    let vis = &model.vis;
     let params_name = format_ident!("{}Params", model.name);
     let params = unique_params(model);
     let fields = params.iter().map(|&(n, _, _)| n);
@@ -773,7 +915,7 @@ pub fn params_items(model: &Model) -> TokenStream {
         quote!(#(#user)* #blank #[doc = #default])
     });
     let doc = format!(
-        " Parameters of [`{}`], with the defaults declared in `params`.",
+        " Parameters of `{}`, with the defaults declared in `params`.",
         model.name
     );
     // The plant's lint attributes (`#[allow(non_snake_case)]` for a parameter `I`)
@@ -787,7 +929,7 @@ pub fn params_items(model: &Model) -> TokenStream {
         #[doc = #doc]
         #[derive(Clone, Copy, Debug, PartialEq)]
         #(#lints)*
-        #vis struct #params_name {
+        pub struct #params_name {
             #(#docs pub #fields: f64,)*
         }
 
