@@ -292,7 +292,7 @@ impl Graph {
     }
 
     /// `a * b`, simplified; constants fold through products, quotients and negations
-    /// (see [`Graph::fold_constant_product`]).
+    /// (see the module's docs).
     pub fn mul(&mut self, a: Id, b: Id) -> Id {
         if let Some(folded) = self.fold_constant_product(a, b) {
             return folded;
@@ -327,7 +327,7 @@ impl Graph {
     }
 
     /// `a / b`, simplified: a division by a constant whose reciprocal is exact (a power
-    /// of two) is a product, and constants fold as in [`Graph::fold_constant_product`].
+    /// of two) is a product, and constants fold as in products (see the module's docs).
     pub fn div(&mut self, a: Id, b: Id) -> Id {
         if self.is_const(b, 1.0) {
             return a;

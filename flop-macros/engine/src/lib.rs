@@ -77,8 +77,15 @@ pub fn analyse(input: TokenStream) -> Result<Analysis, Failure> {
     });
     match checked {
         Ok(Some(analysis)) => Ok(analysis),
-        // Unreachable: lowering returns no model only after reporting why.
-        Ok(None) => Err((Vec::new(), None)),
+        // Lowering returns no model only after reporting why; should that ever fail,
+        // the user still gets an error rather than nothing.
+        Ok(None) => Err((
+            vec![syn::Error::new(
+                proc_macro2::Span::call_site(),
+                "this plant could not be lowered; please report it",
+            )],
+            None,
+        )),
         Err(failed) => Err((failed.errors, failed.partial.map(|a| Box::new(a.model)))),
     }
 }

@@ -3,8 +3,8 @@
 //! evaluates), derivative rule, emitted form and the kinks of its rule, in the manner
 //! of egg's `define_language!` and JAX's `defjvp` beside each primitive.
 //!
-//! Adding a function of one or two arguments is one entry in [`unary_operators!`] or
-//! [`binary_operators!`] below: lowering ([`function`]), constant folding
+//! Adding a function of one or two arguments is one entry in one of the two
+//! `operators!` lists below ([`UNARY`], [`BINARY`]): lowering ([`function`]), constant folding
 //! ([`crate::graph`]), differentiation ([`crate::diff`]), emission ([`crate::emit`]),
 //! the list in the error messages and the property test's generator all read it.
 //! `powi`, `min` and `max` are functions of the DSL built from other nodes (a power

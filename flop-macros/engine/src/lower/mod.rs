@@ -5,11 +5,11 @@
 //! after a mistake (the faulty expression becomes the constant 0) so that the user
 //! sees every error of the invocation at once, each pointing at their own tokens.
 //!
-//! One module per job: [`scope`] (names, what they stand for and where they may be
-//! used), [`actuators`] (the desugaring of `input { u: actuator(k = ..) }`),
-//! [`dynamics`] (the `der(..)` equations), [`cost`] (the weights, Δτ and the
-//! penalties, with their checks), [`expr`] (expressions into graph nodes) and
-//! [`text`] (source text for the generated doc comments).
+//! One module per job: `scope` (names, what they stand for and where they may be
+//! used), `actuators` (the desugaring of `input { u: actuator(k = ..) }`),
+//! `dynamics` (the `der(..)` equations), `cost` (the weights, Δτ and the
+//! penalties, with their checks), `expr` (expressions into graph nodes) and
+//! `text` (source text for the generated doc comments).
 
 mod actuators;
 mod cost;
