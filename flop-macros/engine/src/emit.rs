@@ -147,7 +147,7 @@ impl<'a> Body<'a> {
     /// once, into its single parent, so the work is linear in the size of the code,
     /// and no expression nests deeper than [`MAX_INLINE_DEPTH`] operators (a deeper one
     /// is named by a `let`), so neither this nor rustc recurses deeply on a long sum.
-    fn emit(&mut self, roots: &[Id]) -> (Vec<TokenStream>, Vec<TokenStream>) {
+    fn emit(&mut self, roots: &[Id]) -> (TokenStream, Vec<TokenStream>) {
         let g = &self.model.graph;
         let cone = g.cone(roots);
         let mut uses: HashMap<Id, usize> = HashMap::new();
@@ -208,11 +208,11 @@ impl<'a> Body<'a> {
                     (name, value)
                 }
             };
-            lets.push(quote!(let #name = #value;));
+            lets.push((name.clone(), value));
             self.names.insert(id, name);
         }
         let exprs = roots.iter().map(|&r| self.render(r).0).collect();
-        (lets, exprs)
+        (let_statements(lets), exprs)
     }
 
     /// Renders a reference to `id`: its name if it has one, a constant, or the
@@ -339,10 +339,43 @@ fn index_pair(k: usize, cols: usize) -> (Literal, Literal) {
     )
 }
 
-fn vector(lets: Vec<TokenStream>, exprs: Vec<TokenStream>, len: usize) -> TokenStream {
+/// The `let` statements of a body. Each `let` opens a scope nested in the one before,
+/// and LLVM's debug info walks those scopes recursively (a body of about 4,000 `let`s
+/// overflows the compiler's stack in a debug build): a body of more than
+/// [`FLAT_LETS`] is written as groups of `let (a, b, ..) = { let a = ..; .. (a, b, ..) };`,
+/// which nest [`GROUP`] deep inside and one level per group outside.
+fn let_statements(lets: Vec<(Ident, TokenStream)>) -> TokenStream {
+    let flat = |lets: &[(Ident, TokenStream)]| {
+        let statements = lets.iter().map(|(name, value)| quote!(let #name = #value;));
+        quote!(#(#statements)*)
+    };
+    if lets.len() <= FLAT_LETS {
+        return flat(&lets);
+    }
+    let groups = lets.chunks(GROUP).map(|group| {
+        let names: Vec<&Ident> = group.iter().map(|(name, _)| name).collect();
+        let body = flat(group);
+        quote! {
+            let (#(#names,)*) = {
+                #body
+                (#(#names,)*)
+            };
+        }
+    });
+    quote!(#(#groups)*)
+}
+
+/// The most `let`s a body writes one after another (the models' largest body, the
+/// bike's fused evaluation, has about 400).
+const FLAT_LETS: usize = 1024;
+
+/// The `let`s of one group in a longer body.
+const GROUP: usize = 128;
+
+fn vector(lets: TokenStream, exprs: Vec<TokenStream>, len: usize) -> TokenStream {
     let len = Literal::usize_unsuffixed(len);
     quote! {
-        #(#lets)*
+        #lets
         ::flop_runtime::SVector::<f64, #len>::from([#(#exprs),*])
     }
 }
@@ -365,10 +398,10 @@ fn matrix(model: &Model, plan: &BodyPlan, rows: usize, cols: usize) -> TokenStre
     );
     let ty = quote!(::flop_runtime::SMatrix::<f64, #rows, #cols>);
     if sets.is_empty() {
-        quote! { #(#lets)* #ty::zeros() }
+        quote! { #lets #ty::zeros() }
     } else {
         quote! {
-            #(#lets)*
+            #lets
             let mut out = #ty::zeros();
             #(#sets)*
             out
@@ -854,7 +887,7 @@ fn fused_body(model: &Model, plan: &BodyPlan) -> TokenStream {
         quote!(mut)
     };
     quote! {
-        #(#lets)*
+        #lets
         let #mut_phi phi_jacobian = ::flop_runtime::SMatrix::<f64, #n, #n>::zeros();
         #(#sets_phi)*
         let #mut_h input_matrix = ::flop_runtime::SMatrix::<f64, #n, #m>::zeros();
@@ -878,7 +911,7 @@ fn scalar_fn(model: &Model, plan: &BodyPlan) -> TokenStream {
     let mut body = Body::new(model, &plan.names);
     let (lets, mut exprs) = body.emit(&plan.roots);
     let e = exprs.pop().unwrap_or_else(|| quote!(0.0));
-    quote! { #(#lets)* #e }
+    quote! { #lets #e }
 }
 
 /// Each parameter once (after a duplicate declaration, which is an error, the stub

@@ -23,25 +23,38 @@ fn plant(lets: &str, rate: &str) -> String {
     )
 }
 
-/// The expansion's deepest nesting of groups, and its errors' messages.
+/// The expansion's deepest nesting of groups and of `let` scopes (each `let` opens a
+/// scope to the end of its block, which the compiler's debug info walks recursively),
+/// and its errors' messages.
 fn expand(text: String) -> (usize, Vec<String>) {
+    let (groups, scopes, errors) = expand_measured(text);
+    assert!(scopes <= DEEPEST_SCOPES, "`let` scopes nest {scopes} deep");
+    (groups, errors)
+}
+
+fn expand_measured(text: String) -> (usize, usize, Vec<String>) {
     on_small_stack(move || {
         let tokens: TokenStream = text.parse().expect("lexes");
         let out = flop_engine::expand(tokens);
         let mut errors = Vec::new();
-        let mut deepest = 0;
-        let mut stack = vec![(out.into_iter(), 0usize)];
-        while let Some((tokens, depth)) = stack.last_mut() {
+        let (mut deepest, mut deepest_scope) = (0, 0);
+        // Per open group: its tokens, its depth, and the `let` scopes around it.
+        let mut stack = vec![(out.into_iter(), 0usize, 0usize)];
+        while let Some((tokens, depth, scopes)) = stack.last_mut() {
             let depth = *depth;
             deepest = deepest.max(depth);
             let mut next = None;
             let mut previous_compile_error = false;
             for tt in tokens.by_ref() {
+                if matches!(&tt, TokenTree::Ident(i) if i == "let") {
+                    *scopes += 1;
+                    deepest_scope = deepest_scope.max(*scopes);
+                }
                 if let TokenTree::Group(g) = &tt {
                     if previous_compile_error && g.delimiter() == Delimiter::Brace {
                         errors.push(g.stream().to_string());
                     }
-                    next = Some((g.stream().into_iter(), depth + 1));
+                    next = Some((g.stream().into_iter(), depth + 1, *scopes));
                     break;
                 }
                 previous_compile_error = matches!(&tt, TokenTree::Ident(i) if i == "compile_error")
@@ -55,9 +68,13 @@ fn expand(text: String) -> (usize, Vec<String>) {
                 }
             }
         }
-        (deepest, errors)
+        (deepest, deepest_scope, errors)
     })
 }
+
+/// `let` scopes nest at most 1,024 deep in a body of up to 1,024 `let`s, and a longer
+/// body is split into groups of 128: 5,000 `let`s nest 40 + 128 deep.
+const DEEPEST_SCOPES: usize = 1100;
 
 /// The generated code nests groups a few levels for its items, plus at most the
 /// engine's expression depth bound.
