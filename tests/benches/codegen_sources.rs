@@ -66,6 +66,51 @@ fn chain(n: usize) -> TokenStream {
     src.parse().expect("synthetic plant tokenises")
 }
 
+/// A synthetic plant whose rate is one sum of `terms` distinct terms,
+/// `c_j * (a_j * x + v).sin()`: the compile-time trend in the size of one equation (its
+/// Jacobian row is another sum of as many terms).
+fn sum(terms: usize) -> TokenStream {
+    let body: Vec<String> = (1..=terms)
+        .map(|j| {
+            let c = j as f64 / terms as f64;
+            let a = 1.0 + j as f64 / 64.0;
+            format!("{c:?} * ({a:?} * x + v).sin()")
+        })
+        .collect();
+    let src = format!(
+        "Sum{terms} {{ state {{ x, v }} input {{ u }} dynamics {{ der(x) = v; der(v) = {} + u; }} \
+         cost {{ Q = diag(1.0, 1.0); R = diag(1.0); dtau = 0.1; }} }}",
+        body.join(" + ")
+    );
+    src.parse().expect("synthetic plant tokenises")
+}
+
+/// The cart-pole with its parameters written as literals, as a CasADi function of x
+/// alone sees them: what constant folding can reach (with parameters, nothing is
+/// constant but the literals of the equations).
+fn cartpole_literal() -> TokenStream {
+    "CartPoleLiteral { state { x, theta, v, omega } input { force } dynamics {
+        let s = theta.sin();
+        let c = theta.cos();
+        let den = 1.0 + 0.1 * s.powi(2);
+        der(x) = v;
+        der(theta) = omega;
+        der(v) = (force + 0.1 * s * (0.5 * omega.powi(2) - 9.81 * c)) / den;
+        der(omega) = (9.81 * s - c * der(v)) / 0.5;
+     } cost {
+        Q = diag(10.0, 20.0, 8.0, 0.0); R = diag(1.0);
+        penalty = -80.0 * (-0.125 * theta.powi(2)).exp()
+                + 4.0 * (-50.0 * (theta + PI).powi(2)).exp()
+                + 4.0 * (-50.0 * (theta - PI).powi(2)).exp();
+        dtau = 0.26;
+     } }"
+    .parse()
+    .expect("literal cart-pole tokenises")
+}
+
+/// The sizes of the `sum` family: the compile-time trend to 5,000 terms.
+pub const SUM_TERMS: [usize; 6] = [250, 500, 1_000, 2_000, 3_000, 5_000];
+
 /// Every plant, in the order of the tables.
 pub fn plants() -> Vec<Source> {
     let mut out = Vec::new();
@@ -93,8 +138,12 @@ pub fn plants() -> Vec<Source> {
             push(file.to_string(), tokens);
         }
     }
+    push("cartpole_lit".to_string(), cartpole_literal());
     for n in [2, 4, 8, 13, 16, 24] {
         push(format!("chain{n}"), chain(n));
+    }
+    for terms in SUM_TERMS {
+        push(format!("sum{terms}"), sum(terms));
     }
     out
 }

@@ -24,5 +24,8 @@ fn the_moving_obstacle_is_passed_when_sensed_and_hit_when_not() {
 #[test]
 fn the_lander_reports_its_three_phases() {
     let out = run(env!("CARGO_BIN_EXE_phases"));
-    assert!(out.contains("climb from 0.00 s") && out.contains("land from"), "{out}");
+    assert!(
+        out.contains("climb from 0.00 s") && out.contains("land from"),
+        "{out}"
+    );
 }

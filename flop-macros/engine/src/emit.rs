@@ -9,42 +9,59 @@
 
 use std::collections::{HashMap, HashSet};
 
-use proc_macro2::{Ident, Literal, TokenStream};
+use proc_macro2::{Ident, Literal, Punct, Spacing, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::derive::Derived;
-use crate::graph::{Binary, Cmp, Id, Node, Unary, Var};
+use crate::graph::{Cmp, Id, Node, Var};
 use crate::lower::Model;
-use crate::reciprocal::share_reciprocals;
+use crate::ops::{Form, Prec};
+use crate::plan::{BodyPlan, Plan};
 
-/// Names the generated functions use for their own arguments and results.
-const INTERNAL: &[&str] = &["state", "input", "out", "self", "Self"];
+/// The deepest an emitted expression nests, in operators, before an inner part is
+/// named by a `let`: deep enough for any expression a person writes (the models' run
+/// to 9), shallow enough that rustc never recurses deeply on generated code.
+const MAX_INLINE_DEPTH: usize = 32;
 
-/// Operator precedence of an emitted expression, loosest first.
-#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-enum Prec {
-    Sum,
-    Product,
-    Prefix,
-    Atom,
-}
+/// Names a local may not take: the generated functions' own arguments and results, and
+/// the values of Rust's prelude (`let None = ..` would be a pattern, not a binding).
+/// A declared name among them gets `_` appended; a temporary a number.
+const INTERNAL: &[&str] = &[
+    "state",
+    "input",
+    "params",
+    "out",
+    "phi_jacobian",
+    "input_matrix",
+    "self",
+    "Self",
+    "None",
+    "Some",
+    "Ok",
+    "Err",
+];
 
 /// One function body being emitted.
 struct Body<'a> {
     model: &'a Model,
+    /// Names the plan gave to nodes of this body, beside the model's hints.
+    plan_names: &'a HashMap<Id, String>,
     /// The local variable of each declared name: the name itself, or with `_`
     /// appended when it is one of the generated code's own names.
     locals: HashMap<Var, String>,
+    /// The locals' names, for the search of free names.
+    local_names: HashSet<String>,
     /// Names a temporary must not take: the generated code's own, the locals, and the
     /// user's `let` names.
     reserved: HashSet<String>,
     names: HashMap<Id, Ident>,
+    /// The rendering of each inlined node not yet taken by its parent.
+    inline: HashMap<Id, (TokenStream, Prec)>,
     used: HashSet<String>,
     counter: usize,
 }
 
 impl<'a> Body<'a> {
-    fn new(model: &'a Model) -> Self {
+    fn new(model: &'a Model, plan_names: &'a HashMap<Id, String>) -> Self {
         let declared: HashSet<String> = model
             .states
             .iter()
@@ -69,14 +86,19 @@ impl<'a> Body<'a> {
             }
             locals.insert(v, name);
         }
+        let local_names: HashSet<String> = locals.values().cloned().collect();
         let mut reserved: HashSet<String> = INTERNAL.iter().map(|s| s.to_string()).collect();
-        reserved.extend(locals.values().cloned());
+        reserved.extend(local_names.iter().cloned());
         reserved.extend(model.hints.values().cloned());
+        reserved.extend(plan_names.values().cloned());
         Body {
             model,
+            plan_names,
             locals,
+            local_names,
             reserved,
             names: HashMap::new(),
+            inline: HashMap::new(),
             used: HashSet::new(),
             counter: 0,
         }
@@ -84,9 +106,9 @@ impl<'a> Body<'a> {
 
     /// A name for a new temporary: the user's hint when it is free, else a numbered one.
     fn fresh(&mut self, hint: Option<&str>) -> Ident {
-        let locals: HashSet<&String> = self.locals.values().collect();
+        let locals = &self.local_names;
         let free = |c: &str, used: &HashSet<String>| {
-            !used.contains(c) && !INTERNAL.contains(&c) && !locals.contains(&c.to_string())
+            !used.contains(c) && !INTERNAL.contains(&c) && !locals.contains(c)
         };
         let chosen = match hint {
             Some(h) if free(h, &self.used) => h.to_string(),
@@ -110,9 +132,22 @@ impl<'a> Body<'a> {
         self.locals[&v].clone()
     }
 
+    /// The name the user or the plan gave `id`, if any.
+    fn hint(&self, id: Id) -> Option<&String> {
+        self.model
+            .hints
+            .get(&id)
+            .or_else(|| self.plan_names.get(&id))
+    }
+
     /// The `let` statements computing every shared node of `roots`, and one expression
     /// per root.
-    fn emit(&mut self, roots: &[Id]) -> (Vec<TokenStream>, Vec<TokenStream>) {
+    ///
+    /// Iterative, in id order (children first): a node that is inlined is rendered
+    /// once, into its single parent, so the work is linear in the size of the code,
+    /// and no expression nests deeper than [`MAX_INLINE_DEPTH`] operators (a deeper one
+    /// is named by a `let`), so neither this nor rustc recurses deeply on a long sum.
+    fn emit(&mut self, roots: &[Id]) -> (TokenStream, Vec<TokenStream>) {
         let g = &self.model.graph;
         let cone = g.cone(roots);
         let mut uses: HashMap<Id, usize> = HashMap::new();
@@ -125,17 +160,22 @@ impl<'a> Body<'a> {
             *uses.entry(*r).or_default() += 1;
         }
         let mut lets = Vec::new();
+        let mut depth: HashMap<Id, usize> = HashMap::new();
         for &id in &cone {
             let node = g.node(id);
             let shared = uses.get(&id).copied().unwrap_or(0) > 1;
-            let materialise = match node {
-                Node::Const(_) => false,
+            let mut materialise = match node {
+                Node::Const(_) => continue,
                 Node::Var(_) | Node::Select { .. } => true,
-                _ => shared || self.model.hints.contains_key(&id),
+                _ => shared || self.hint(id).is_some(),
             };
-            if !materialise {
-                continue;
-            }
+            let inline_depth = 1 + node
+                .children()
+                .iter()
+                .map(|c| depth.get(c).copied().unwrap_or(0))
+                .max()
+                .unwrap_or(0);
+            materialise |= inline_depth > MAX_INLINE_DEPTH;
             let (name, value) = match node {
                 Node::Var(v) => {
                     let name = format_ident!("{}", self.var_name(v));
@@ -150,34 +190,47 @@ impl<'a> Body<'a> {
                         }
                         Var::Param(i) => {
                             let field = &self.model.params[i].0;
-                            quote!(self.params.#field)
+                            quote!(params.#field)
                         }
                     };
                     (name, value)
                 }
+                _ if !materialise => {
+                    let rendered = self.render_node(node);
+                    self.inline.insert(id, rendered);
+                    depth.insert(id, inline_depth);
+                    continue;
+                }
                 _ => {
-                    let hint = self.model.hints.get(&id).cloned();
+                    let hint = self.hint(id).cloned();
                     let name = self.fresh(hint.as_deref());
                     let value = self.render_node(node).0;
                     (name, value)
                 }
             };
-            lets.push(quote!(let #name = #value;));
+            lets.push((name.clone(), value));
             self.names.insert(id, name);
         }
         let exprs = roots.iter().map(|&r| self.render(r).0).collect();
-        (lets, exprs)
+        (let_statements(lets), exprs)
     }
 
-    /// Renders a reference to `id`: its name if it has one, else its expression.
-    fn render(&self, id: Id) -> (TokenStream, Prec) {
+    /// Renders a reference to `id`: its name if it has one, a constant, or the
+    /// expression rendered for its single use.
+    fn render(&mut self, id: Id) -> (TokenStream, Prec) {
         if let Some(name) = self.names.get(&id) {
             return (quote!(#name), Prec::Atom);
         }
-        self.render_node(self.model.graph.node(id))
+        if let Some(rendered) = self.inline.remove(&id) {
+            return rendered;
+        }
+        // Constants (rendered at each use), and, by construction never, a node not
+        // rendered yet.
+        let node = self.model.graph.node(id);
+        self.render_node(node)
     }
 
-    fn at_least(&self, id: Id, min: Prec) -> TokenStream {
+    fn at_least(&mut self, id: Id, min: Prec) -> TokenStream {
         let (t, p) = self.render(id);
         if p >= min {
             t
@@ -186,56 +239,47 @@ impl<'a> Body<'a> {
         }
     }
 
-    fn render_node(&self, node: Node) -> (TokenStream, Prec) {
+    fn render_node(&mut self, node: Node) -> (TokenStream, Prec) {
         match node {
             Node::Const(bits) => render_const(f64::from_bits(bits)),
             Node::Var(v) => {
                 let name = format_ident!("{}", self.var_name(v));
                 (quote!(#name), Prec::Atom)
             }
-            Node::Unary(Unary::Neg, a) => {
-                let a = self.at_least(a, Prec::Prefix);
-                (quote!(-#a), Prec::Prefix)
-            }
             Node::Unary(op, a) => {
-                let a = self.at_least(a, Prec::Atom);
-                let f = format_ident!("{}", unary_name(op));
-                (quote!(#a.#f()), Prec::Atom)
-            }
-            Node::Binary(op @ (Binary::Add | Binary::Sub), a, b) => {
-                let l = self.at_least(a, Prec::Sum);
-                let r = self.at_least(b, Prec::Product);
-                let t = if op == Binary::Add {
-                    quote!(#l + #r)
-                } else {
-                    quote!(#l - #r)
-                };
-                (t, Prec::Sum)
-            }
-            Node::Binary(op @ (Binary::Mul | Binary::Div), a, b) => {
-                let l = self.at_least(a, Prec::Product);
-                let r = self.at_least(b, Prec::Prefix);
-                // A prefix right operand needs no parentheses: `a * -b` and `a / -b * c`
-                // parse as the tree says, because unary minus binds tighter than `*`.
-                let t = if op == Binary::Mul {
-                    quote!(#l * #r)
-                } else {
-                    quote!(#l / #r)
-                };
-                (t, Prec::Product)
+                let rule = op.rule();
+                match rule.form {
+                    Form::Prefix(c) => {
+                        let a = self.at_least(a, Prec::Prefix);
+                        let c = Punct::new(c, Spacing::Alone);
+                        (quote!(#c #a), Prec::Prefix)
+                    }
+                    _ => {
+                        let a = self.at_least(a, Prec::Atom);
+                        let f = format_ident!("{}", rule.name);
+                        (quote!(#a.#f()), Prec::Atom)
+                    }
+                }
             }
             Node::Binary(op, a, b) => {
-                let l = self.at_least(a, Prec::Atom);
-                let r = self.render(b).0;
-                let f = format_ident!(
-                    "{}",
-                    match op {
-                        Binary::Powf => "powf",
-                        Binary::Atan2 => "atan2",
-                        _ => "hypot",
+                let rule = op.rule();
+                match rule.form {
+                    // A prefix right operand of `*` or `/` needs no parentheses: `a * -b`
+                    // and `a / -b * c` parse as the tree says, because unary minus binds
+                    // tighter than `*`.
+                    Form::Infix(c, prec) => {
+                        let l = self.at_least(a, prec);
+                        let r = self.at_least(b, prec.tighter());
+                        let c = Punct::new(c, Spacing::Alone);
+                        (quote!(#l #c #r), prec)
                     }
-                );
-                (quote!(#l.#f(#r)), Prec::Atom)
+                    _ => {
+                        let l = self.at_least(a, Prec::Atom);
+                        let r = self.render(b).0;
+                        let f = format_ident!("{}", rule.name);
+                        (quote!(#l.#f(#r)), Prec::Atom)
+                    }
+                }
             }
             Node::Powi(a, n) => {
                 let l = self.at_least(a, Prec::Atom);
@@ -262,26 +306,6 @@ impl<'a> Body<'a> {
                 (quote!(if #l #op #r { #t } else { #o }), Prec::Atom)
             }
         }
-    }
-}
-
-fn unary_name(op: Unary) -> &'static str {
-    match op {
-        Unary::Neg => "neg",
-        Unary::Sin => "sin",
-        Unary::Cos => "cos",
-        Unary::Tan => "tan",
-        Unary::Asin => "asin",
-        Unary::Acos => "acos",
-        Unary::Atan => "atan",
-        Unary::Sinh => "sinh",
-        Unary::Cosh => "cosh",
-        Unary::Tanh => "tanh",
-        Unary::Exp => "exp",
-        Unary::Ln => "ln",
-        Unary::Sqrt => "sqrt",
-        Unary::Abs => "abs",
-        Unary::Signum => "signum",
     }
 }
 
@@ -315,19 +339,51 @@ fn index_pair(k: usize, cols: usize) -> (Literal, Literal) {
     )
 }
 
-fn vector(lets: Vec<TokenStream>, exprs: Vec<TokenStream>, len: usize) -> TokenStream {
+/// The `let` statements of a body. Each `let` opens a scope nested in the one before,
+/// and LLVM's debug info walks those scopes recursively (a body of about 4,000 `let`s
+/// overflows the compiler's stack in a debug build): a body of more than
+/// [`FLAT_LETS`] is written as groups of `let (a, b, ..) = { let a = ..; .. (a, b, ..) };`,
+/// which nest [`GROUP`] deep inside and one level per group outside.
+fn let_statements(lets: Vec<(Ident, TokenStream)>) -> TokenStream {
+    let flat = |lets: &[(Ident, TokenStream)]| {
+        let statements = lets.iter().map(|(name, value)| quote!(let #name = #value;));
+        quote!(#(#statements)*)
+    };
+    if lets.len() <= FLAT_LETS {
+        return flat(&lets);
+    }
+    let groups = lets.chunks(GROUP).map(|group| {
+        let names: Vec<&Ident> = group.iter().map(|(name, _)| name).collect();
+        let body = flat(group);
+        quote! {
+            let (#(#names,)*) = {
+                #body
+                (#(#names,)*)
+            };
+        }
+    });
+    quote!(#(#groups)*)
+}
+
+/// The most `let`s a body writes one after another (the models' largest body, the
+/// bike's fused evaluation, has about 400).
+const FLAT_LETS: usize = 1024;
+
+/// The `let`s of one group in a longer body.
+const GROUP: usize = 128;
+
+fn vector(lets: TokenStream, exprs: Vec<TokenStream>, len: usize) -> TokenStream {
     let len = Literal::usize_unsuffixed(len);
     quote! {
-        #(#lets)*
+        #lets
         ::flop_runtime::SVector::<f64, #len>::from([#(#exprs),*])
     }
 }
 
-fn matrix(model: &mut Model, entries: &[Vec<Id>], rows: usize, cols: usize) -> TokenStream {
-    let flat: Vec<Id> = entries.iter().flatten().copied().collect();
-    let roots = share_reciprocals(model, &flat);
-    let mut body = Body::new(model);
-    let (lets, exprs) = body.emit(&roots);
+fn matrix(model: &Model, plan: &BodyPlan, rows: usize, cols: usize) -> TokenStream {
+    let roots = &plan.roots;
+    let mut body = Body::new(model, &plan.names);
+    let (lets, exprs) = body.emit(roots);
     let mut sets = Vec::new();
     for (k, e) in exprs.into_iter().enumerate() {
         if body.model.graph.as_const(roots[k]) == Some(0.0) {
@@ -342,14 +398,28 @@ fn matrix(model: &mut Model, entries: &[Vec<Id>], rows: usize, cols: usize) -> T
     );
     let ty = quote!(::flop_runtime::SMatrix::<f64, #rows, #cols>);
     if sets.is_empty() {
-        quote! { #(#lets)* #ty::zeros() }
+        quote! { #lets #ty::zeros() }
     } else {
         quote! {
-            #(#lets)*
+            #lets
             let mut out = #ty::zeros();
             #(#sets)*
             out
         }
+    }
+}
+
+/// The text of a `#[doc = ".."]` attribute.
+fn doc_text(attr: &syn::Attribute) -> Option<String> {
+    match &attr.meta {
+        syn::Meta::NameValue(nv) => match &nv.value {
+            syn::Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Str(s),
+                ..
+            }) => Some(s.value()),
+            _ => None,
+        },
+        _ => None,
     }
 }
 
@@ -377,41 +447,32 @@ fn matrix_literal(m: &[Vec<f64>]) -> TokenStream {
 }
 
 /// The generated plant items: params struct, plant struct and its `Plant` impl.
-pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
+pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
     let (nn, mm) = (model.states.len(), model.inputs.len());
-    // The bodies first: each may add nodes (shared reciprocals) to the graph.
-    let f = model.f.clone();
-    let dynamics = vector_fn(model, &f, nn);
-    let phi = vector_fn(model, &derived.phi, nn);
-    let offset = vector_fn(model, &derived.c, nn);
-    let h = matrix(model, &derived.h, nn, mm);
-    let phi_jac = matrix(model, &derived.phi_jac, nn, nn);
-    let hu_jac = matrix(model, &derived.hu_jac, nn, nn);
-    let penalty = scalar_fn(model, model.cost.penalty);
-    let gamma = vector_fn(model, &derived.gamma, nn);
-    let gu = scalar_fn(model, model.cost.input_penalty);
-    let gu_grad = vector_fn(model, &derived.gu_grad, mm);
-    let gu_hess = matrix(model, &derived.gu_hess, mm, mm);
+    let dynamics = vector_fn(model, &plan.dynamics, nn);
+    let phi = vector_fn(model, &plan.drift, nn);
+    let offset = vector_fn(model, &plan.offset, nn);
+    let h = matrix(model, &plan.input_matrix, nn, mm);
+    let phi_jac = matrix(model, &plan.drift_jacobian, nn, nn);
+    let hu_jac = matrix(model, &plan.input_jacobian, nn, nn);
+    let penalty = scalar_fn(model, &plan.penalty);
+    let gamma = vector_fn(model, &plan.penalty_gradient, nn);
+    let gu = scalar_fn(model, &plan.input_penalty);
+    let gu_grad = vector_fn(model, &plan.input_penalty_gradient, mm);
+    let gu_hess = matrix(model, &plan.input_penalty_hessian, mm, mm);
 
-    // The fused evaluations: one body each, all temporaries shared.
-    let fused = fused_body(model, &derived.fused_roots());
-    // With ∂(h u)/∂x ≡ 0 (a constant h) the re-linearised evaluation is the fused one:
-    // no second body.
-    let constant_h = derived
-        .hu_jac
-        .iter()
-        .flatten()
-        .all(|&id| model.graph.as_const(id) == Some(0.0));
-    let relinearised = if constant_h {
-        quote! {
+    // The fused evaluations: one body each, all temporaries shared. With
+    // ∂(h u)/∂x ≡ 0 (a constant h) the re-linearised evaluation is the fused one: no
+    // second body.
+    let fused = fused_body(model, &plan.fused);
+    let relinearised = match &plan.relinearised {
+        None => quote! {
             let _ = input;
-            self.fused(state)
-        }
-    } else {
-        fused_body(model, &derived.relinearised_roots())
+            fused(params, state)
+        },
+        Some(body) => fused_body(model, body),
     };
 
-    let model: &Model = model;
     let n = Literal::usize_unsuffixed(nn);
     let m = Literal::usize_unsuffixed(mm);
     let name = &model.name;
@@ -421,35 +482,31 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
     let params_name = format_ident!("{}Params", name);
     let plant_name = name.to_string();
     let state_names = model.states.iter().map(|s| s.to_string());
-    let angles = &model.angles;
     let input_names = model.inputs.iter().map(|s| s.to_string());
+    let angle_states = &model.angle_states;
 
     let mut equations: Vec<String> = vec![" Dynamics, as written:".into(), String::new()];
     equations.extend(model.equations.iter().map(|e| format!(" - `{e}`")));
     let equations_doc = doc_lines(&equations);
+    // The doc comments of states and inputs, as a list in the plant's docs.
+    let mut named: Vec<String> = Vec::new();
+    for (name, attrs) in &model.name_docs {
+        let text: Vec<String> = attrs.iter().filter_map(doc_text).collect();
+        named.push(format!(" - `{name}`: {}", text.join(" ").trim()));
+    }
+    if !named.is_empty() {
+        named.splice(
+            0..0,
+            [String::new(), " States and inputs:".into(), String::new()],
+        );
+    }
+    let names_doc = doc_lines(&named);
 
-    // Which entries of Φ̃ = Φ + ∂(h u)/∂x can be non-zero: the structure of the costate
-    // system, planned into a straight-line elimination.
-    let phi_tilde: Vec<Vec<bool>> = (0..nn)
-        .map(|i| {
-            (0..nn)
-                .map(|j| {
-                    model.graph.as_const(derived.phi_jac[i][j]) != Some(0.0)
-                        || model.graph.as_const(derived.hu_jac[i][j]) != Some(0.0)
-                })
-                .collect()
-        })
-        .collect();
-    let structured_solve = crate::solve::emit_solve(&phi_tilde);
+    let structured_solve = crate::solve::emit_shifted(&plan.shifted_solve);
 
-    // Rows of h that are zero for every x: no input reaches those states directly.
-    let input_rows: Vec<bool> = derived
-        .h
-        .iter()
-        .map(|row| row.iter().any(|&id| model.graph.as_const(id) != Some(0.0)))
-        .collect();
-    let weighted_solve = crate::solve::emit_weighted_solve(&phi_tilde, &input_rows);
-    let has_gu = model.graph.as_const(model.cost.input_penalty) != Some(0.0);
+    let weighted_solve = crate::solve::emit_weighted(&plan.weighted_solve);
+    let input_rows = &plan.input_rows;
+    let has_gu = plan.has_input_penalty;
     let target = model.cost.target.iter().map(|&v| render_const(v).0);
     let q = matrix_literal(&model.cost.q);
     let s = matrix_literal(&model.cost.s);
@@ -465,12 +522,140 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
         None => " g(u) = 0: the plant declares no `input_penalty`.".into(),
     };
 
-    quote! {
-        #params_struct
+    let vector = |k: &Literal| quote!(::flop_runtime::SVector<f64, #k>);
+    let matrix = |r: &Literal, c: &Literal| quote!(::flop_runtime::SMatrix<f64, #r, #c>);
+    let (x, u) = (vector(&n), vector(&m));
+    let fused_ty = quote!(::flop_runtime::FusedEval<#n, #m>);
+    let solved = quote!((#x, ::flop_runtime::Pivots));
+    let square = matrix(&n, &n);
+    let no_doc = quote!();
+    let table: Vec<Method> = vec![
+        Method::new(
+            "dynamics",
+            equations_doc.clone(),
+            vec![("state", quote!(&#x)), ("input", quote!(&#u))],
+            x.clone(),
+            dynamics,
+        ),
+        Method::new(
+            "drift",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            x.clone(),
+            phi,
+        ),
+        Method::new(
+            "input_matrix",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            matrix(&n, &m),
+            h,
+        ),
+        Method::new("offset", no_doc.clone(), vec![], x.clone(), offset),
+        Method::new(
+            "drift_jacobian",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            matrix(&n, &n),
+            phi_jac,
+        ),
+        Method::new(
+            "input_jacobian",
+            no_doc.clone(),
+            vec![("state", quote!(&#x)), ("input", quote!(&#u))],
+            matrix(&n, &n),
+            hu_jac,
+        ),
+        Method::new(
+            "penalty",
+            quote!(#[doc = #penalty_doc]),
+            vec![("state", quote!(&#x))],
+            quote!(f64),
+            penalty,
+        ),
+        Method::new(
+            "penalty_gradient",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            x.clone(),
+            gamma,
+        ),
+        Method::new(
+            "input_penalty",
+            quote!(#[doc = #input_penalty_doc]),
+            vec![("input", quote!(&#u))],
+            quote!(f64),
+            gu,
+        ),
+        Method::new(
+            "input_penalty_gradient",
+            no_doc.clone(),
+            vec![("input", quote!(&#u))],
+            u.clone(),
+            gu_grad,
+        ),
+        Method::new(
+            "input_penalty_hessian",
+            no_doc.clone(),
+            vec![("input", quote!(&#u))],
+            matrix(&m, &m),
+            gu_hess,
+        ),
+        Method::new(
+            "fused",
+            no_doc.clone(),
+            vec![("state", quote!(&#x))],
+            fused_ty.clone(),
+            fused,
+        ),
+        Method::new(
+            "fused_relinearised",
+            no_doc.clone(),
+            vec![("state", quote!(&#x)), ("input", quote!(&#u))],
+            fused_ty,
+            relinearised,
+        ),
+        Method::new(
+            "solve_shifted_transpose",
+            quote! {
+                /// (Φ̃ᵀ + g I) λ = rhs by an elimination planned for this plant's sparsity,
+                /// without pivoting; returns λ, the smallest |pivot| and the size of the terms.
+            },
+            vec![
+                ("phi", quote!(&#square)),
+                ("shift", quote!(::flop_runtime::Shift)),
+                ("rhs", quote!(&#x)),
+            ],
+            solved.clone(),
+            structured_solve,
+        ),
+        Method::new(
+            "solve_weighted_system",
+            quote! {
+                /// M λ = rhs for the S-weighted law's M = Φ̃ᵀ(I − S B R₁⁻¹Bᵀ) + g I, by an
+                /// elimination planned for the pattern any S and R give this plant's Φ̃ and h;
+                /// without pivoting, returns λ, the smallest |pivot| and the size of the terms.
+            },
+            vec![("system", quote!(&#square)), ("rhs", quote!(&#x))],
+            solved,
+            weighted_solve,
+        ),
+    ];
+    let module = module_name(name);
+    // The bodies live in a module of their own: their locals are named as in the DSL,
+    // and no item of the surrounding code (a `const` named like a state) is in scope
+    // there to collide with them.
+    let module_doc = format!(
+        " The bodies of `{name}`'s functions and its parameters, in a module where no name of the surrounding code can collide with their locals."
+    );
+    let bodies = table.iter().map(|f| f.body(&params_name));
+    let methods = table.iter().map(|f| f.method(&module));
 
+    quote! {
         #(#attrs)*
         #[doc = ""]
         #equations_doc
+        #names_doc
         #[derive(Clone, Copy, Debug, Default, PartialEq)]
         #vis struct #name {
             /// The plant's parameters: runtime values, never differentiated.
@@ -484,9 +669,19 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
             }
         }
 
-        // `x.sin()` and friends: `f64`'s own methods with `std`, this trait's without.
-        #[allow(unused_imports)]
-        use ::flop_runtime::math::Real as _;
+        #[doc = #module_doc]
+        #[allow(unused_variables, non_snake_case, clippy::all)]
+        mod #module {
+            // `x.sin()` and friends: `f64`'s own methods with `std`, this trait's without.
+            #[allow(unused_imports)]
+            use ::flop_runtime::math::Real as _;
+
+            #params_struct
+
+            #(#bodies)*
+        }
+
+        #vis use #module::#params_name;
 
         #[automatically_derived]
         #[allow(unused_variables, clippy::all)]
@@ -494,11 +689,12 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
             const NAME: &'static str = #plant_name;
             const STATE_NAMES: [&'static str; #n] = [#(#state_names),*];
             const INPUT_NAMES: [&'static str; #m] = [#(#input_names),*];
+            const ANGLE_STATES: [bool; #n] = [#(#angle_states),*];
             const HAS_INPUT_PENALTY: bool = #has_gu;
-            const ANGLE_STATES: [bool; #n] = [#(#angles),*];
+            const INPUT_ROWS: [bool; #n] = [#(#input_rows),*];
+            const STRUCTURED_SOLVE: bool = true;
 
             #[inline]
-
             fn default_cost() -> ::flop_runtime::CostSpec<#n, #m> {
                 ::flop_runtime::CostSpec {
                     target: ::flop_runtime::SVector::<f64, #n>::from([#(#target),*]),
@@ -509,106 +705,95 @@ pub fn emit(model: &mut Model, derived: &Derived) -> TokenStream {
                 }
             }
 
-            #equations_doc
-            #[inline]
-            fn dynamics(&self, state: &::flop_runtime::SVector<f64, #n>, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SVector<f64, #n> {
-                #dynamics
-            }
-
-            #[inline]
-
-            fn drift(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SVector<f64, #n> {
-                #phi
-            }
-
-            #[inline]
-
-            fn input_matrix(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SMatrix<f64, #n, #m> {
-                #h
-            }
-
-            #[inline]
-
-            fn offset(&self) -> ::flop_runtime::SVector<f64, #n> {
-                #offset
-            }
-
-            #[inline]
-
-            fn drift_jacobian(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SMatrix<f64, #n, #n> {
-                #phi_jac
-            }
-
-            #[inline]
-
-            fn input_jacobian(&self, state: &::flop_runtime::SVector<f64, #n>, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SMatrix<f64, #n, #n> {
-                #hu_jac
-            }
-
-            #[doc = #penalty_doc]
-            #[inline]
-            fn penalty(&self, state: &::flop_runtime::SVector<f64, #n>) -> f64 {
-                #penalty
-            }
-
-            #[inline]
-
-            fn penalty_gradient(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SVector<f64, #n> {
-                #gamma
-            }
-
-            #[doc = #input_penalty_doc]
-            #[inline]
-            fn input_penalty(&self, input: &::flop_runtime::SVector<f64, #m>) -> f64 {
-                #gu
-            }
-
-            #[inline]
-
-            fn input_penalty_gradient(&self, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SVector<f64, #m> {
-                #gu_grad
-            }
-
-            #[inline]
-
-            fn input_penalty_hessian(&self, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::SMatrix<f64, #m, #m> {
-                #gu_hess
-            }
-
-            #[inline]
-
-            fn fused(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::FusedEval<#n, #m> {
-                #fused
-            }
-
-            #[inline]
-
-            fn fused_relinearised(&self, state: &::flop_runtime::SVector<f64, #n>, input: &::flop_runtime::SVector<f64, #m>) -> ::flop_runtime::FusedEval<#n, #m> {
-                #relinearised
-            }
-
-            const INPUT_ROWS: [bool; #n] = [#(#input_rows),*];
-
-            const STRUCTURED_SOLVE: bool = true;
-
-            /// (Φ̃ᵀ + g I) λ = rhs by an elimination planned for this plant's sparsity,
-            /// without pivoting; returns λ, the smallest |pivot| and the size of the terms.
-            #[inline]
-            fn solve_shifted_transpose(&self, phi: &::flop_runtime::SMatrix<f64, #n, #n>, shift: ::flop_runtime::Shift, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
-                #structured_solve
-            }
-
-            /// M λ = rhs for the S-weighted law's M = Φ̃ᵀ(I − S B R₁⁻¹Bᵀ) + g I, by an
-            /// elimination planned for the pattern any S and R give this plant's Φ̃ and h;
-            /// without pivoting, returns λ, the smallest |pivot| and the size of the terms.
-            #[inline]
-            fn solve_weighted_system(&self, system: &::flop_runtime::SMatrix<f64, #n, #n>, rhs: &::flop_runtime::SVector<f64, #n>) -> (::flop_runtime::SVector<f64, #n>, ::flop_runtime::Pivots) {
-                #weighted_solve
-            }
+            #(#methods)*
         }
 
         #params_impl
     }
+}
+
+/// One generated function: a body in the plant's module, taking the parameters, and
+/// the `Plant` method that calls it.
+struct Method {
+    name: Ident,
+    docs: TokenStream,
+    args: Vec<(Ident, TokenStream)>,
+    ret: TokenStream,
+    body: TokenStream,
+}
+
+impl Method {
+    fn new(
+        name: &str,
+        docs: TokenStream,
+        args: Vec<(&str, TokenStream)>,
+        ret: TokenStream,
+        body: TokenStream,
+    ) -> Self {
+        Method {
+            name: format_ident!("{}", name),
+            docs,
+            args: args
+                .into_iter()
+                .map(|(a, t)| (format_ident!("{}", a), t))
+                .collect(),
+            ret,
+            body,
+        }
+    }
+
+    /// `pub fn name(params: &NameParams, args..) -> ret { body }`, in the module.
+    fn body(&self, params: &Ident) -> TokenStream {
+        let Method {
+            name,
+            docs,
+            args,
+            ret,
+            body,
+        } = self;
+        let args = args.iter().map(|(a, t)| quote!(#a: #t));
+        quote! {
+            #docs
+            #[inline]
+            pub fn #name(params: &#params, #(#args),*) -> #ret {
+                #body
+            }
+        }
+    }
+
+    /// `fn name(&self, args..) -> ret { module::name(&self.params, args..) }`.
+    fn method(&self, module: &Ident) -> TokenStream {
+        let Method {
+            name,
+            docs,
+            args,
+            ret,
+            ..
+        } = self;
+        let names = args.iter().map(|(a, _)| a);
+        let args = args.iter().map(|(a, t)| quote!(#a: #t));
+        quote! {
+            #docs
+            #[inline]
+            fn #name(&self, #(#args),*) -> #ret {
+                #module::#name(&self.params, #(#names),*)
+            }
+        }
+    }
+}
+
+/// The module of a plant's bodies: `cart_pole_equations` for `CartPole`.
+fn module_name(plant: &Ident) -> Ident {
+    let mut snake = String::new();
+    let mut previous_lower = false;
+    for ch in plant.to_string().chars() {
+        if ch.is_uppercase() && previous_lower {
+            snake.push('_');
+        }
+        previous_lower = ch.is_lowercase() || ch.is_ascii_digit();
+        snake.extend(ch.to_lowercase());
+    }
+    format_ident!("{}_equations", snake.trim_start_matches('_'))
 }
 
 /// The `PlantParams` impl: the parameters by name and index, and which of them the
@@ -620,9 +805,19 @@ fn params_impl(model: &Model) -> TokenStream {
         .f
         .iter()
         .fold(0u128, |acc, &id| acc | model.graph.deps(id).params);
-    let names = model.params.iter().map(|(n, _)| n.to_string());
-    let reads = (0..model.params.len()).map(|i| in_dynamics & (1u128 << i) != 0);
-    let fields: Vec<&Ident> = model.params.iter().map(|(n, _)| n).collect();
+    let params = unique_params(model);
+    let index_of = |name: &Ident| {
+        model
+            .params
+            .iter()
+            .position(|(n, _)| n == name)
+            .unwrap_or(0)
+    };
+    let names = params.iter().map(|(n, _, _)| n.to_string());
+    let reads = params
+        .iter()
+        .map(|(n, _, _)| in_dynamics & (1u128 << index_of(n)) != 0);
+    let fields: Vec<&Ident> = params.iter().map(|&(n, _, _)| n).collect();
     let index: Vec<Literal> = (0..fields.len()).map(Literal::usize_unsuffixed).collect();
     quote! {
         #[automatically_derived]
@@ -658,12 +853,11 @@ fn params_impl(model: &Model) -> TokenStream {
 /// A fused evaluation's body from its roots (φ, a Jacobian, h and γ, in the order of
 /// [`crate::derive::Derived::fused_roots`]): one straight-line body sharing every
 /// temporary, returning a `FusedEval`.
-fn fused_body(model: &mut Model, roots: &[Id]) -> TokenStream {
-    let roots = &share_reciprocals(model, roots)[..];
-    let model: &Model = model;
+fn fused_body(model: &Model, plan: &BodyPlan) -> TokenStream {
+    let roots = &plan.roots[..];
     let (nn, mm) = (model.states.len(), model.inputs.len());
     let (n, m) = (Literal::usize_unsuffixed(nn), Literal::usize_unsuffixed(mm));
-    let mut body = Body::new(model);
+    let mut body = Body::new(model, &plan.names);
     let (lets, exprs) = body.emit(roots);
     let mut exprs = exprs.into_iter().zip(roots.iter().copied());
     let phi_e: Vec<_> = exprs.by_ref().take(nn).map(|(e, _)| e).collect();
@@ -693,7 +887,7 @@ fn fused_body(model: &mut Model, roots: &[Id]) -> TokenStream {
         quote!(mut)
     };
     quote! {
-        #(#lets)*
+        #lets
         let #mut_phi phi_jacobian = ::flop_runtime::SMatrix::<f64, #n, #n>::zeros();
         #(#sets_phi)*
         let #mut_h input_matrix = ::flop_runtime::SMatrix::<f64, #n, #m>::zeros();
@@ -707,68 +901,75 @@ fn fused_body(model: &mut Model, roots: &[Id]) -> TokenStream {
     }
 }
 
-fn vector_fn(model: &mut Model, roots: &[Id], len: usize) -> TokenStream {
-    let roots = share_reciprocals(model, roots);
-    let mut body = Body::new(model);
-    let (lets, exprs) = body.emit(&roots);
+fn vector_fn(model: &Model, plan: &BodyPlan, len: usize) -> TokenStream {
+    let mut body = Body::new(model, &plan.names);
+    let (lets, exprs) = body.emit(&plan.roots);
     vector(lets, exprs, len)
 }
 
-fn scalar_fn(model: &mut Model, root: Id) -> TokenStream {
-    let roots = share_reciprocals(model, &[root]);
-    let mut body = Body::new(model);
-    let (lets, mut exprs) = body.emit(&roots);
+fn scalar_fn(model: &Model, plan: &BodyPlan) -> TokenStream {
+    let mut body = Body::new(model, &plan.names);
+    let (lets, mut exprs) = body.emit(&plan.roots);
     let e = exprs.pop().unwrap_or_else(|| quote!(0.0));
-    quote! { #(#lets)* #e }
+    quote! { #lets #e }
 }
 
-/// The parameter struct alone: what the stub emits after an error, so that the rest of
-/// the user's crate still finds the types.
+/// Each parameter once (after a duplicate declaration, which is an error, the stub
+/// must still compile), with its default and doc comments.
+fn unique_params(model: &Model) -> Vec<(&Ident, f64, &[syn::Attribute])> {
+    let mut out: Vec<(&Ident, f64, &[syn::Attribute])> = Vec::new();
+    for (i, (name, v)) in model.params.iter().enumerate() {
+        if !out.iter().any(|(n, _, _)| *n == name) {
+            let docs = model.param_docs.get(i).map_or(&[][..], Vec::as_slice);
+            out.push((name, *v, docs));
+        }
+    }
+    out
+}
+
+/// The parameter struct, public in the plant's module and re-exported beside the
+/// plant with the plant's visibility.
 pub fn params_items(model: &Model) -> TokenStream {
-    let vis = &model.vis;
     let params_name = format_ident!("{}Params", model.name);
-    let fields = model.params.iter().map(|(n, _)| n);
-    let defaults = model.params.iter().map(|(n, v)| {
-        let v = render_const(*v).0;
+    let params = unique_params(model);
+    let fields = params.iter().map(|&(n, _, _)| n);
+    let defaults = params.iter().map(|&(n, v, _)| {
+        let v = render_const(v).0;
         quote!(#n: #v)
     });
-    let docs = model
-        .params
-        .iter()
-        .map(|(n, v)| format!(" `{n}`, default {v}."));
+    // The user's doc comment, then the default.
+    let docs = params.iter().map(|&(n, v, user)| {
+        let default = if user.is_empty() {
+            format!(" `{n}`, default {v}.")
+        } else {
+            format!(" Default {v}.")
+        };
+        let blank = (!user.is_empty()).then(|| quote!(#[doc = ""]));
+        quote!(#(#user)* #blank #[doc = #default])
+    });
     let doc = format!(
-        " Parameters of [`{}`], with the defaults declared in `params`.",
+        " Parameters of `{}`, with the defaults declared in `params`.",
         model.name
     );
+    // The plant's lint attributes (`#[allow(non_snake_case)]` for a parameter `I`)
+    // reach the parameter struct too.
+    let lints = model.attrs.iter().filter(|a| {
+        ["allow", "warn", "deny", "forbid", "expect"]
+            .iter()
+            .any(|l| a.path().is_ident(l))
+    });
     quote! {
         #[doc = #doc]
         #[derive(Clone, Copy, Debug, PartialEq)]
-        #vis struct #params_name {
-            #(#[doc = #docs] pub #fields: f64,)*
+        #(#lints)*
+        pub struct #params_name {
+            #(#docs pub #fields: f64,)*
         }
 
         impl ::core::default::Default for #params_name {
             fn default() -> Self {
                 Self { #(#defaults),* }
             }
-        }
-    }
-}
-
-/// The stub emitted next to the errors: the plant and params structs without the
-/// `Plant` impl.
-pub fn stub(model: &Model) -> TokenStream {
-    let name = &model.name;
-    let vis = &model.vis;
-    let params_name = format_ident!("{}Params", name);
-    let params = params_items(model);
-    quote! {
-        #params
-        /// The plant could not be generated; see the errors above.
-        #[derive(Clone, Copy, Debug, Default, PartialEq)]
-        #vis struct #name {
-            /// The plant's parameters.
-            pub params: #params_name,
         }
     }
 }
