@@ -73,6 +73,7 @@ pub use reference::{CubicBezier, Reference, Tracking, Waypoints};
 pub use sim::{
     simulate, simulate_into, simulate_with, Disturbance, DisturbanceKind, Integrator,
     Perturbations, Recorder, Sample, SensorNoise, SimConfig, SimError, SimFailure, Trajectory,
+    MAX_RECORDED_TERMS,
 };
 pub use supervised::Supervised;
 pub use validate::check_cost;

@@ -359,6 +359,15 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for Nmpc<P
     fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, NmpcError> {
         Nmpc::control(self, x)
     }
+
+    fn penalty_terms(&self) -> &'static [&'static str] {
+        P::PENALTY_TERMS
+    }
+
+    fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
+        let x = crate::angles::near_target(x, &self.cost.target, &P::ANGLE_STATES);
+        self.plant.penalty_term_values(&x, values);
+    }
 }
 
 /// One minimisation's objective: the prediction from `x0`.

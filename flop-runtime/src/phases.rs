@@ -350,4 +350,12 @@ where
     fn phase(&self) -> usize {
         self.current
     }
+
+    fn penalty_terms(&self) -> &'static [&'static str] {
+        self.flop.penalty_terms()
+    }
+
+    fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
+        self.flop.penalty_term_values(x, values)
+    }
 }

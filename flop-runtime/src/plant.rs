@@ -50,6 +50,11 @@ pub trait Plant<const N: usize, const M: usize> {
     /// 2π-periodic in them. The default declares none.
     const ANGLE_STATES: [bool; N] = [false; N];
 
+    /// The names of the plant's named penalty terms (`penalty obstacle = ..;` in the
+    /// DSL), in declaration order: their sum is g(x). Empty for a plant whose g has no
+    /// named terms.
+    const PENALTY_TERMS: &'static [&'static str] = &[];
+
     /// The cost settings declared in the DSL.
     fn default_cost() -> CostSpec<N, M>;
     /// f(x, u).
@@ -72,6 +77,12 @@ pub trait Plant<const N: usize, const M: usize> {
     fn penalty(&self, state: &SVector<f64, N>) -> f64;
     /// γ(x) = ∂g/∂x.
     fn penalty_gradient(&self, state: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Each named penalty term's value at `state`, in [`Plant::PENALTY_TERMS`] order,
+    /// written to the first entries of `values` (as many as both hold). The default,
+    /// for a plant without named terms, writes nothing.
+    fn penalty_term_values(&self, state: &SVector<f64, N>, values: &mut [f64]) {
+        let _ = (state, values);
+    }
     /// The input penalty g(u).
     fn input_penalty(&self, input: &SVector<f64, M>) -> f64;
     /// ∂g(u)/∂u.

@@ -239,4 +239,12 @@ impl<P: Plant<N, M>, R: Reference<N>, const N: usize, const M: usize> Controller
     fn phase(&self) -> usize {
         self.reference.index()
     }
+
+    fn penalty_terms(&self) -> &'static [&'static str] {
+        self.flop.penalty_terms()
+    }
+
+    fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
+        self.flop.penalty_term_values(x, values)
+    }
 }

@@ -174,9 +174,13 @@ impl<const N: usize, const M: usize, E> From<SimFailure<N, M, E>> for SimError<E
     }
 }
 
+/// The most penalty terms the simulator records per sample (the first ones in the
+/// controller's [`Controller::penalty_terms`] order).
+pub const MAX_RECORDED_TERMS: usize = 16;
+
 /// One sample of a run, as a [`Recorder`] receives it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sample<const N: usize, const M: usize> {
+pub struct Sample<'a, const N: usize, const M: usize> {
     /// Time, in seconds.
     pub t: f64,
     /// The state.
@@ -189,16 +193,20 @@ pub struct Sample<const N: usize, const M: usize> {
     pub cost: f64,
     /// The controller's phase ([`Controller::phase`]).
     pub phase: usize,
+    /// The penalty terms as the controller sees them at `x`
+    /// ([`Controller::penalty_term_values`], named by [`Controller::penalty_terms`]; at
+    /// most [`MAX_RECORDED_TERMS`]).
+    pub penalty_terms: &'a [f64],
 }
 
 /// Where a run's samples go: one call per integrator step (and one at the end).
 pub trait Recorder<const N: usize, const M: usize> {
     /// Takes one sample.
-    fn record(&mut self, sample: &Sample<N, M>);
+    fn record(&mut self, sample: &Sample<'_, N, M>);
 }
 
-impl<const N: usize, const M: usize, F: FnMut(&Sample<N, M>)> Recorder<N, M> for F {
-    fn record(&mut self, sample: &Sample<N, M>) {
+impl<const N: usize, const M: usize, F: FnMut(&Sample<'_, N, M>)> Recorder<N, M> for F {
+    fn record(&mut self, sample: &Sample<'_, N, M>) {
         self(sample)
     }
 }
@@ -222,6 +230,13 @@ pub struct Trajectory<const N: usize, const M: usize> {
     /// Which states are angles (the plant's [`Plant::ANGLE_STATES`]): compared with a
     /// target modulo a turn by [`Trajectory::settling_time`].
     pub angle_states: [bool; N],
+    /// The names of the penalty terms recorded (the controller's
+    /// [`Controller::penalty_terms`], at most [`MAX_RECORDED_TERMS`]).
+    pub penalty_term_names: &'static [&'static str],
+    /// The penalty terms at each time, sample-major: those of sample k are
+    /// `penalty_terms[k * names.len()..(k + 1) * names.len()]`
+    /// ([`Trajectory::penalty_term`] gives one term's series).
+    pub penalty_terms: Vec<f64>,
 }
 
 impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
@@ -234,6 +249,8 @@ impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
             cost: Vec::new(),
             phase: Vec::new(),
             angle_states: [false; N],
+            penalty_term_names: &[],
+            penalty_terms: Vec::new(),
         }
     }
 }
@@ -246,13 +263,18 @@ impl<const N: usize, const M: usize> Recorder<N, M> for Trajectory<N, M> {
         self.command.push(sample.command);
         self.cost.push(sample.cost);
         self.phase.push(sample.phase);
+        self.penalty_terms.extend_from_slice(sample.penalty_terms);
     }
 }
 
 impl<const N: usize, const M: usize> Trajectory<N, M> {
     /// An empty trajectory with room for `samples` samples, for a plant with
-    /// `angle_states`.
-    pub fn with_capacity(samples: usize, angle_states: [bool; N]) -> Self {
+    /// `angle_states`, recording the penalty terms `penalty_term_names`.
+    pub fn with_capacity(
+        samples: usize,
+        angle_states: [bool; N],
+        penalty_term_names: &'static [&'static str],
+    ) -> Self {
         Self {
             t: Vec::with_capacity(samples),
             x: Vec::with_capacity(samples),
@@ -261,7 +283,24 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
             cost: Vec::with_capacity(samples),
             phase: Vec::with_capacity(samples),
             angle_states,
+            penalty_term_names,
+            penalty_terms: Vec::with_capacity(samples.saturating_mul(penalty_term_names.len())),
         }
+    }
+
+    /// The recorded series of the penalty term `name`, one value per sample; `None` if
+    /// no such term was recorded.
+    pub fn penalty_term(&self, name: &str) -> Option<Vec<f64>> {
+        let width = self.penalty_term_names.len();
+        let k = self.penalty_term_names.iter().position(|n| *n == name)?;
+        Some(
+            self.penalty_terms
+                .iter()
+                .skip(k)
+                .step_by(width)
+                .copied()
+                .collect(),
+        )
     }
 
     /// J at the end of the run.
@@ -290,8 +329,8 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
         }
     }
 
-    /// Writes the run as CSV: a header `t,<states>,<inputs>,J,phase`, then one row per
-    /// sample.
+    /// Writes the run as CSV: a header `t,<states>,<inputs>,J,phase` and one column
+    /// `g_<name>` per recorded penalty term, then one row per sample.
     ///
     /// Hand-written rather than with the `csv` crate: the columns are plain numbers and
     /// names without separators, so no quoting is ever needed.
@@ -306,14 +345,20 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
         header.extend(input_names.iter().map(|s| s.to_string()));
         header.push("J".into());
         header.push("phase".into());
+        header.extend(self.penalty_term_names.iter().map(|n| format!("g_{n}")));
         writeln!(out, "{}", header.join(","))?;
+        let width = self.penalty_term_names.len();
         for k in 0..self.t.len() {
             write!(out, "{}", self.t[k])?;
             for v in self.x[k].iter().chain(self.u[k].iter()) {
                 write!(out, ",{v}")?;
             }
             let phase = self.phase.get(k).copied().unwrap_or(0);
-            writeln!(out, ",{},{phase}", self.cost[k])?;
+            write!(out, ",{},{phase}", self.cost[k])?;
+            for v in self.penalty_terms.iter().skip(k * width).take(width) {
+                write!(out, ",{v}")?;
+            }
+            writeln!(out)?;
         }
         Ok(())
     }
@@ -615,7 +660,9 @@ where
             limit: config.max_samples,
         }));
     }
-    let mut traj = Trajectory::with_capacity(samples, P::ANGLE_STATES);
+    let names = controller.penalty_terms();
+    let names = &names[..names.len().min(MAX_RECORDED_TERMS)];
+    let mut traj = Trajectory::with_capacity(samples, P::ANGLE_STATES, names);
     match simulate_into(
         plant, controller, x0, cost, u_target, config, extras, &mut traj,
     ) {
@@ -656,6 +703,8 @@ where
     let mut rng = extras.noise.map(|n| ChaCha8Rng::seed_from_u64(n.seed));
     let unit = Normal::new(0.0, 1.0).map_err(|_| SimError::InvalidConfig("noise distribution"))?;
     let mut impulses_done = vec![false; extras.disturbances.len()];
+    let term_count = controller.penalty_terms().len().min(MAX_RECORDED_TERMS);
+    let mut terms = [0.0; MAX_RECORDED_TERMS];
     let mut x = x0;
     let mut j = 0.0;
     let mut command = SVector::<f64, M>::zeros();
@@ -687,6 +736,9 @@ where
                 }
             }
         }
+        if term_count > 0 {
+            controller.penalty_term_values(&x, &mut terms[..term_count]);
+        }
         recorder.record(&Sample {
             t,
             x,
@@ -694,6 +746,7 @@ where
             command,
             cost: j,
             phase: controller.phase(),
+            penalty_terms: &terms[..term_count],
         });
         if k == steps {
             break;

@@ -73,4 +73,12 @@ where
     fn phase(&self) -> usize {
         self.inner.phase()
     }
+
+    fn penalty_terms(&self) -> &'static [&'static str] {
+        self.inner.penalty_terms()
+    }
+
+    fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
+        self.inner.penalty_term_values(x, values)
+    }
 }

@@ -50,6 +50,19 @@ pub trait Controller<const N: usize, const M: usize> {
     fn phase(&self) -> usize {
         0
     }
+
+    /// The names of the penalty terms the controller can report (its plant's
+    /// [`Plant::PENALTY_TERMS`]); none by default.
+    fn penalty_terms(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// The penalty terms' values as the controller sees them at `x` (its own plant's
+    /// parameters, such as an obstacle's sensed position; angle states near its
+    /// target), into the first entries of `values`. The simulator records them.
+    fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
+        let _ = (x, values);
+    }
 }
 
 /// A controller borrowed, `&mut dyn Controller` among them: the simulator takes it as
@@ -63,6 +76,14 @@ impl<C: Controller<N, M> + ?Sized, const N: usize, const M: usize> Controller<N,
 
     fn phase(&self) -> usize {
         (**self).phase()
+    }
+
+    fn penalty_terms(&self) -> &'static [&'static str] {
+        (**self).penalty_terms()
+    }
+
+    fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
+        (**self).penalty_term_values(x, values)
     }
 }
 
@@ -336,6 +357,15 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for FlopCo
 
     fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
         FlopController::control(self, x)
+    }
+
+    fn penalty_terms(&self) -> &'static [&'static str] {
+        P::PENALTY_TERMS
+    }
+
+    fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
+        let x = angles::near_target(x, &self.cost.target, &P::ANGLE_STATES);
+        self.plant.penalty_term_values(&x, values);
     }
 }
 
