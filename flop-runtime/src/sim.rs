@@ -159,13 +159,23 @@ pub enum SimError<E = FlopError> {
 /// A run that stopped early: why, and every sample recorded up to the failure, so that
 /// what went wrong can be plotted.
 #[derive(Clone, Debug, Error, PartialEq)]
-#[error("{error} ({} samples recorded before)", partial.t.len())]
+#[error("{error}{}", recorded(partial.t.len()))]
 pub struct SimFailure<const N: usize, const M: usize, E = FlopError> {
     /// Why the run stopped.
     #[source]
     pub error: SimError<E>,
     /// The samples up to the failure (empty when the settings were refused).
     pub partial: Box<Trajectory<N, M>>,
+}
+
+/// How many samples a failed run recorded, for its message (nothing for a run refused
+/// before its first sample).
+fn recorded(samples: usize) -> String {
+    if samples == 0 {
+        String::new()
+    } else {
+        format!(" ({samples} samples recorded before)")
+    }
 }
 
 impl<const N: usize, const M: usize, E> From<SimFailure<N, M, E>> for SimError<E> {
