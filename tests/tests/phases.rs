@@ -222,3 +222,28 @@ fn the_trajectory_records_the_phase_and_the_csv_carries_it() {
     assert!(csv.starts_with("t,p,v,f,J,phase\n"));
     assert!(csv.lines().last().unwrap().ends_with(",1"));
 }
+
+#[test]
+fn a_phase_can_end_on_a_condition_of_its_own() {
+    // Past the mid-point with less than 0.5 m/s: a condition on the state and the time.
+    fn slow_past_half(t: f64, x: &SVector<f64, 2>) -> bool {
+        t > 0.5 && x[0] > 0.5 && x[1].abs() < 0.5
+    }
+    let mut schedule = Schedule::new(
+        Cart::default(),
+        [
+            Phase::new("go", cart_cost(1.0)).until(Switch::When(slow_past_half)),
+            Phase::new("back", cart_cost(0.0)),
+        ],
+    )
+    .unwrap();
+    for (t, p, v, phase) in [
+        (0.0, 0.6, 0.1, 0),
+        (1.0, 0.6, 0.9, 0),
+        (1.1, 0.4, 0.1, 0),
+        (1.2, 0.7, 0.2, 1),
+    ] {
+        schedule.control(t, &SVector::from([p, v])).unwrap();
+        assert_eq!(schedule.phase(), phase, "at t = {t}");
+    }
+}
