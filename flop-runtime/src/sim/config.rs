@@ -1,0 +1,169 @@
+//! The settings of a run and why a run stops.
+
+use thiserror::Error;
+
+use nalgebra::SVector;
+
+use super::trajectory::Trajectory;
+use crate::error::FlopError;
+
+/// The integration scheme of the plant between control updates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Integrator {
+    /// Explicit Euler, first order.
+    Euler,
+    /// The classical fourth-order Runge–Kutta scheme.
+    #[default]
+    Rk4,
+}
+
+/// The largest number of integrator steps of one run: time is k · step in f64, exact
+/// for integers up to 2⁵³.
+const MAX_STEPS: f64 = 9_007_199_254_740_992.0;
+
+/// Settings of a closed-loop run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimConfig<const M: usize> {
+    /// Length of the run, in seconds.
+    pub horizon: f64,
+    /// Control period: the controller is sampled every `control_period` seconds and its
+    /// input held (zero-order hold). A whole multiple of `step`.
+    pub control_period: f64,
+    /// Integrator step, in seconds.
+    pub step: f64,
+    /// Integration scheme.
+    pub integrator: Integrator,
+    /// Lower input limits (saturation); `-inf` for none.
+    pub u_min: SVector<f64, M>,
+    /// Upper input limits; `+inf` for none.
+    pub u_max: SVector<f64, M>,
+    /// The most samples a [`Trajectory`] may be asked to hold (one per integrator step,
+    /// and one at the end): a run that would record more is refused with
+    /// [`SimError::TooManySamples`] before anything is allocated. Streaming with
+    /// [`simulate_into`](super::simulate_into) and a recorder of your own has no such bound.
+    pub max_samples: usize,
+}
+
+/// The default [`SimConfig::max_samples`]: ten million samples, about 1.8 GB for a
+/// 13-state, 3-input plant.
+pub const DEFAULT_MAX_SAMPLES: usize = 10_000_000;
+
+impl<const M: usize> SimConfig<M> {
+    /// A run of `horizon` seconds, control and integration every `step` seconds, RK4,
+    /// no saturation.
+    pub fn new(horizon: f64, step: f64) -> Self {
+        Self {
+            horizon,
+            control_period: step,
+            step,
+            integrator: Integrator::Rk4,
+            u_min: SVector::repeat(f64::NEG_INFINITY),
+            u_max: SVector::repeat(f64::INFINITY),
+            max_samples: DEFAULT_MAX_SAMPLES,
+        }
+    }
+
+    /// The number of integrator steps of the run, checked: at most 2⁵³ (so that time
+    /// k · step stays exact), or an error before anything is allocated.
+    pub fn steps<E>(&self) -> Result<usize, SimError<E>> {
+        self.steps_per_period()?;
+        let steps = (self.horizon / self.step).round().max(1.0);
+        if !(steps <= MAX_STEPS) || steps > usize::MAX as f64 {
+            return Err(SimError::InvalidConfig(
+                "the run has more than 2^53 integrator steps: a longer step or a shorter horizon",
+            ));
+        }
+        Ok(steps as usize)
+    }
+
+    /// Integrator steps per control period, or an error if the period is not a whole
+    /// multiple of the step.
+    pub(super) fn steps_per_period<E>(&self) -> Result<usize, SimError<E>> {
+        let ok = |v: f64| v.is_finite() && v > 0.0;
+        if !ok(self.horizon) || !ok(self.step) || !ok(self.control_period) {
+            return Err(SimError::InvalidConfig(
+                "horizon, step and control period must be finite and > 0",
+            ));
+        }
+        let ratio = self.control_period / self.step;
+        let k = ratio.round();
+        if !(k <= MAX_STEPS) {
+            return Err(SimError::InvalidConfig(
+                "the control period holds more than 2^53 integrator steps",
+            ));
+        }
+        if k < 1.0 || (ratio - k).abs() > 1e-9 * ratio {
+            return Err(SimError::InvalidConfig(
+                "the control period must be a whole multiple of the integrator step",
+            ));
+        }
+        if self
+            .u_min
+            .iter()
+            .zip(self.u_max.iter())
+            .any(|(lo, hi)| !(lo <= hi))
+        {
+            return Err(SimError::InvalidConfig("every u_min must be ≤ its u_max"));
+        }
+        Ok(k as usize)
+    }
+}
+
+/// Why a run stopped. `E` is the controller's error type ([`crate::Controller::Error`]).
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum SimError<E = FlopError> {
+    /// The settings are inconsistent.
+    #[error("invalid simulation settings: {0}")]
+    InvalidConfig(&'static str),
+    /// Recording the run in a [`Trajectory`] would take more samples than
+    /// [`SimConfig::max_samples`].
+    #[error("the run would record {samples} samples, more than the limit of {limit}: take a longer step or a shorter horizon, raise `SimConfig::max_samples`, or stream the samples with `simulate_into`")]
+    TooManySamples {
+        /// The samples the run would record.
+        samples: usize,
+        /// [`SimConfig::max_samples`].
+        limit: usize,
+    },
+    /// The controller failed.
+    #[error("the controller failed at t = {t}: {source}")]
+    Controller {
+        /// Time of the failure.
+        t: f64,
+        /// The controller's error.
+        source: E,
+    },
+    /// The state became NaN or infinite.
+    #[error("the state diverged (non-finite) at t = {t}")]
+    Diverged {
+        /// Time of the failure.
+        t: f64,
+    },
+}
+
+/// A run that stopped early: why, and every sample recorded up to the failure, so that
+/// what went wrong can be plotted.
+#[derive(Clone, Debug, Error, PartialEq)]
+#[error("{error}{}", recorded(partial.t.len()))]
+pub struct SimFailure<const N: usize, const M: usize, E = FlopError> {
+    /// Why the run stopped.
+    #[source]
+    pub error: SimError<E>,
+    /// The samples up to the failure (empty when the settings were refused).
+    pub partial: Box<Trajectory<N, M>>,
+}
+
+/// How many samples a failed run recorded, for its message (nothing for a run refused
+/// before its first sample).
+fn recorded(samples: usize) -> String {
+    if samples == 0 {
+        String::new()
+    } else {
+        format!(" ({samples} samples recorded before)")
+    }
+}
+
+impl<const N: usize, const M: usize, E> From<SimFailure<N, M, E>> for SimError<E> {
+    fn from(failure: SimFailure<N, M, E>) -> Self {
+        failure.error
+    }
+}

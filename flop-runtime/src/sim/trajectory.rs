@@ -1,0 +1,196 @@
+//! What a run records: each sample as a recorder receives it, and the trajectory that
+//! keeps them all (with its CSV).
+
+use std::io::Write;
+
+use nalgebra::SVector;
+
+/// The most penalty terms the simulator records per sample (the first ones in the
+/// controller's [`crate::Controller::penalty_terms`] order).
+pub const MAX_RECORDED_TERMS: usize = 16;
+
+/// One sample of a run, as a [`Recorder`] receives it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<'a, const N: usize, const M: usize> {
+    /// Time, in seconds.
+    pub t: f64,
+    /// The state.
+    pub x: SVector<f64, N>,
+    /// The input applied to the plant (after saturation and actuator lag).
+    pub u: SVector<f64, M>,
+    /// The controller's command held from this time on, after saturation.
+    pub command: SVector<f64, M>,
+    /// The running cost J(t) so far.
+    pub cost: f64,
+    /// The controller's phase ([`crate::Controller::phase`]).
+    pub phase: usize,
+    /// The penalty terms as the controller sees them at `x`
+    /// ([`crate::Controller::penalty_term_values`], named by [`crate::Controller::penalty_terms`]; at
+    /// most [`MAX_RECORDED_TERMS`]).
+    pub penalty_terms: &'a [f64],
+}
+
+/// Where a run's samples go: one call per integrator step (and one at the end).
+pub trait Recorder<const N: usize, const M: usize> {
+    /// Takes one sample.
+    fn record(&mut self, sample: &Sample<'_, N, M>);
+}
+
+impl<const N: usize, const M: usize, F: FnMut(&Sample<'_, N, M>)> Recorder<N, M> for F {
+    fn record(&mut self, sample: &Sample<'_, N, M>) {
+        self(sample)
+    }
+}
+
+/// A recorded run: one sample per integrator step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory<const N: usize, const M: usize> {
+    /// Times, in seconds.
+    pub t: Vec<f64>,
+    /// States.
+    pub x: Vec<SVector<f64, N>>,
+    /// Inputs applied to the plant at each time (after saturation and actuator lag).
+    pub u: Vec<SVector<f64, M>>,
+    /// The controller's commands held from each time on, after saturation.
+    pub command: Vec<SVector<f64, M>>,
+    /// Running cost J(t) = ∫ ½eᵀQe + ½(u−u_T)ᵀR(u−u_T) + g(x) dt, e = x − x_T (angle
+    /// states' errors modulo a turn).
+    pub cost: Vec<f64>,
+    /// The controller's phase at each time ([`crate::Controller::phase`]; 0 without phases).
+    pub phase: Vec<usize>,
+    /// Which states are angles (the plant's [`crate::Plant::ANGLE_STATES`]): compared with a
+    /// target modulo a turn by [`Trajectory::settling_time`].
+    pub angle_states: [bool; N],
+    /// The names of the penalty terms recorded (the controller's
+    /// [`crate::Controller::penalty_terms`], at most [`MAX_RECORDED_TERMS`]).
+    pub penalty_term_names: &'static [&'static str],
+    /// The penalty terms at each time, sample-major: those of sample k are
+    /// `penalty_terms[k * names.len()..(k + 1) * names.len()]`
+    /// ([`Trajectory::penalty_term`] gives one term's series).
+    pub penalty_terms: Vec<f64>,
+}
+
+impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
+    fn default() -> Self {
+        Self {
+            t: Vec::new(),
+            x: Vec::new(),
+            u: Vec::new(),
+            command: Vec::new(),
+            cost: Vec::new(),
+            phase: Vec::new(),
+            angle_states: [false; N],
+            penalty_term_names: &[],
+            penalty_terms: Vec::new(),
+        }
+    }
+}
+
+impl<const N: usize, const M: usize> Recorder<N, M> for Trajectory<N, M> {
+    fn record(&mut self, sample: &Sample<N, M>) {
+        self.t.push(sample.t);
+        self.x.push(sample.x);
+        self.u.push(sample.u);
+        self.command.push(sample.command);
+        self.cost.push(sample.cost);
+        self.phase.push(sample.phase);
+        self.penalty_terms.extend_from_slice(sample.penalty_terms);
+    }
+}
+
+impl<const N: usize, const M: usize> Trajectory<N, M> {
+    /// An empty trajectory with room for `samples` samples, for a plant with
+    /// `angle_states`, recording the penalty terms `penalty_term_names`.
+    pub fn with_capacity(
+        samples: usize,
+        angle_states: [bool; N],
+        penalty_term_names: &'static [&'static str],
+    ) -> Self {
+        Self {
+            t: Vec::with_capacity(samples),
+            x: Vec::with_capacity(samples),
+            u: Vec::with_capacity(samples),
+            command: Vec::with_capacity(samples),
+            cost: Vec::with_capacity(samples),
+            phase: Vec::with_capacity(samples),
+            angle_states,
+            penalty_term_names,
+            penalty_terms: Vec::with_capacity(samples.saturating_mul(penalty_term_names.len())),
+        }
+    }
+
+    /// The recorded series of the penalty term `name`, one value per sample; `None` if
+    /// no such term was recorded.
+    pub fn penalty_term(&self, name: &str) -> Option<Vec<f64>> {
+        let width = self.penalty_term_names.len();
+        let k = self.penalty_term_names.iter().position(|n| *n == name)?;
+        Some(
+            self.penalty_terms
+                .iter()
+                .skip(k)
+                .step_by(width)
+                .copied()
+                .collect(),
+        )
+    }
+
+    /// J at the end of the run.
+    pub fn final_cost(&self) -> f64 {
+        self.cost.last().copied().unwrap_or(0.0)
+    }
+
+    /// The largest |u_j| over the run, per input.
+    pub fn peak_input(&self) -> SVector<f64, M> {
+        self.u.iter().fold(SVector::zeros(), |acc, u| {
+            acc.zip_map(u, |a, b| a.max(b.abs()))
+        })
+    }
+
+    /// The first time from which every later sample satisfies
+    /// max_i |x_i − target_i| ≤ `tolerance` (angle states modulo a turn); `None` if
+    /// the run never settles.
+    pub fn settling_time(&self, target: &SVector<f64, N>, tolerance: f64) -> Option<f64> {
+        let outside = |x: &SVector<f64, N>| {
+            crate::angles::state_error(x, target, &self.angle_states).amax() > tolerance
+        };
+        match self.x.iter().rposition(outside) {
+            None => self.t.first().copied(),
+            Some(k) if k + 1 < self.t.len() => Some(self.t[k + 1]),
+            Some(_) => None,
+        }
+    }
+
+    /// Writes the run as CSV: a header `t,<states>,<inputs>,J,phase` and one column
+    /// `g_<name>` per recorded penalty term, then one row per sample.
+    ///
+    /// Hand-written rather than with the `csv` crate: the columns are plain numbers and
+    /// names without separators, so no quoting is ever needed.
+    pub fn write_csv<W: Write>(
+        &self,
+        mut out: W,
+        state_names: &[&str; N],
+        input_names: &[&str; M],
+    ) -> std::io::Result<()> {
+        let mut header = vec!["t".to_string()];
+        header.extend(state_names.iter().map(|s| s.to_string()));
+        header.extend(input_names.iter().map(|s| s.to_string()));
+        header.push("J".into());
+        header.push("phase".into());
+        header.extend(self.penalty_term_names.iter().map(|n| format!("g_{n}")));
+        writeln!(out, "{}", header.join(","))?;
+        let width = self.penalty_term_names.len();
+        for k in 0..self.t.len() {
+            write!(out, "{}", self.t[k])?;
+            for v in self.x[k].iter().chain(self.u[k].iter()) {
+                write!(out, ",{v}")?;
+            }
+            let phase = self.phase.get(k).copied().unwrap_or(0);
+            write!(out, ",{},{phase}", self.cost[k])?;
+            for v in self.penalty_terms.iter().skip(k * width).take(width) {
+                write!(out, ",{v}")?;
+            }
+            writeln!(out)?;
+        }
+        Ok(())
+    }
+}
