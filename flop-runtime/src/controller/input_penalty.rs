@@ -16,8 +16,8 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         &mut self,
         x: &SVector<f64, N>,
     ) -> Result<SVector<f64, M>, FlopError> {
-        let (lin, lambda) = self.eq84_costate(x)?;
-        let pull = lin.b.transpose() * lambda;
+        let (b, lambda) = self.eq84_costate(x)?;
+        let pull = b.transpose() * lambda;
         let start = if linalg::all_finite(&self.last_input) {
             self.last_input
         } else {

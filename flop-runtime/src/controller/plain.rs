@@ -3,7 +3,7 @@
 //! Two forms: the hot path, for a fixed B with 𝒜 = 0 (so Φ̃ = Φ), inlined into the
 //! caller's loop; and the general form, for 𝒜 ≠ 0 or a law re-linearised every step.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use super::costate::guarded;
 use super::linearisation::{InputLinearisation, Linearised};
@@ -104,23 +104,25 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// Eq 84 in general: 𝒜 ≠ 0, or B and Ā re-made at `x` from the last input. `x` is
     /// finite and within half a turn of the target in its angle states.
     pub(super) fn plain_step(&self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
-        let (lin, lambda) = self.eq84_costate(x)?;
+        let (b, lambda) = self.eq84_costate(x)?;
         Ok(match self.linearisation {
             InputLinearisation::EveryStep => {
-                self.point.u_target + self.tuning.r_inv * (lin.b.transpose() * lambda)
+                self.point.u_target + self.tuning.r_inv * (b.transpose() * lambda)
             }
             _ => self.point.u_target + self.point.gain * lambda,
         })
     }
 
-    /// λ of eq 84 at `x` (eq 108-110's too), with the linearisation it used.
+    /// λ of eq 84 at `x` (eq 108-110's too), with the B it used. (Only B leaves: the
+    /// whole evaluation would be moved by `memcpy`, which a freestanding build must not
+    /// import.)
     pub(super) fn eq84_costate(
         &self,
         x: &SVector<f64, N>,
-    ) -> Result<(Linearised<N, M>, SVector<f64, N>), FlopError> {
-        let lin = self.linearised(x);
+    ) -> Result<(SMatrix<f64, N, M>, SVector<f64, N>), FlopError> {
+        let lin: Linearised<N, M> = self.linearised(x);
         let rhs = self.rhs(x, &lin.eval.penalty_gradient);
         let lambda = self.shifted_costate(&lin, rhs)?;
-        Ok((lin, lambda))
+        Ok((lin.b, lambda))
     }
 }

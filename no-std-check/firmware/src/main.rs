@@ -7,8 +7,8 @@
 //! No bare-metal target is installed on our CI machine, so this is linked for the host
 //! with the C runtime as its start-up code, as firmware is linked with its vendor's
 //! start-up code. CI runs it and checks with `nm` that the image imports nothing but
-//! that start-up (`__libc_start_main`) and `abort` (the panic handler): no allocator,
-//! no `memcpy`, no maths library.
+//! that start-up (`__libc_start_main`) and, if a panic is reachable, `abort` (the panic
+//! handler): no allocator, no `memcpy`, no maths library.
 
 #![no_std]
 #![no_main]
