@@ -166,7 +166,7 @@ fn main() {
     }
     // The campaigns: 200 runs per scenario through the sensors and the estimator.
     let runs = 200;
-    let header = "\n| scenario | runs | no contact | of those, back in lane | refused | smallest clearance | median clearance |\n|---|---|---|---|---|---|---|";
+    let header = "\n| scenario | runs | no contact | of those, back in lane | never out of lane | refused | smallest clearance | median clearance |\n|---|---|---|---|---|---|---|---|";
     if writeln!(out, "{header}").is_err() {
         return;
     }
@@ -175,11 +175,12 @@ fn main() {
             continue;
         };
         let line = format!(
-            "| {name} | {} | {} ({:.1} %) | {} | {} | {:.2} m | {:.2} m |",
+            "| {name} | {} | {} ({:.1} %) | {} | {} | {} | {:.2} m | {:.2} m |",
             c.runs,
             c.no_contact,
             100.0 * c.success_rate(),
             c.rejoined,
+            c.in_lane,
             c.errors,
             c.min_clearance,
             c.median_clearance

@@ -8,7 +8,7 @@ use models::car::campaign::campaign;
 use models::car::obstacles::{
     corner_obstacle, crossing, frontal, pose, rear_end, run, run_estimated, Outcome, Road, Scenario,
 };
-use models::car::traffic::{Motion, RADAR, UP};
+use models::car::traffic::{Motion, Pose, RADAR, UP};
 
 /// The scenario with the parked car at arc length `s` (m) along our lane.
 fn parked_at(s: f64) -> Scenario {
@@ -81,15 +81,89 @@ fn the_car_steps_aside_for_a_faster_car_from_behind_and_returns() {
     assert!(!blind.success(), "{}", blind.min_distance);
 }
 
-/// (d): the red-light runner is missed with room to spare (measured 3.43 m), but the
-/// car does not regain its lane: it leaves the road and has not returned after 20 s.
-/// This is the open part of the scenario (`docs/models/car.md`).
+/// (d): the car yields to the red-light runner (`docs/theory.md` §20): it brakes so
+/// that its front reaches the runner's path only once the runner has left our lane, and
+/// never leaves its lane. Measured: 2.05 m, seen at 2.76 s, down to 12.81 m/s, 0.02 g,
+/// back at 15 m/s by the end. Without the yield (its weight 0) the bump alone steers
+/// round the runner (3.43 m) and off the road, not back after 20 s.
 #[test]
-fn the_car_misses_a_red_light_runner_but_does_not_regain_its_lane() {
-    let outcome = run(&crossing()).unwrap();
+fn the_car_yields_to_a_red_light_runner_and_keeps_its_lane() {
+    let scenario = crossing();
+    let outcome = run(&scenario).unwrap();
     assert!(outcome.detected_at.is_some_and(|t| t < 3.0));
+    assert!(outcome.min_distance > 1.9, "{}", outcome.min_distance);
+    assert_eq!(outcome.time_to_return, None);
+    assert_eq!(outcome.time_out_of_lane, 0.0);
+    assert!(outcome.peak_lateral_g < 0.05, "{}", outcome.peak_lateral_g);
+    assert!(outcome.min_speed > 12.5 && outcome.min_speed < 13.2);
+    // It lets the runner by first: when our front reaches the runner's path (x = 100 m
+    // less half the runner's width), the runner's rear has left our lane.
+    let trajectory = &outcome.trajectory;
+    let arrives = trajectory
+        .x
+        .iter()
+        .position(|x| x[0] + UP.length / 2.0 >= 100.0 - UP.width / 2.0)
+        .expect("it reaches the junction");
+    let runner = scenario.other.pose_at(trajectory.t[arrives]);
+    assert!(runner.y + UP.length / 2.0 < -scenario.road.lane_width / 2.0);
+    let end = trajectory.x.last().unwrap();
+    assert!((end[3].hypot(end[4]) - 15.0).abs() < 0.2);
+    assert!(scenario.road.offset(end[0], end[1]).abs() < 0.05);
+
+    let mut steered = crossing();
+    steered.tuning.w_yield = 0.0;
+    let outcome = run(&steered).unwrap();
     assert!(outcome.min_distance > 3.0, "{}", outcome.min_distance);
     assert_eq!(outcome.time_to_return, Some(f64::INFINITY));
+}
+
+/// The runner at (x, y) at t = 0, heading `heading`, at `speed`.
+fn runner(x: f64, y: f64, heading: f64, speed: f64) -> Scenario {
+    let mut scenario = crossing();
+    scenario.other = Motion::Straight {
+        start: Pose { x, y, heading },
+        speed,
+    };
+    scenario.other_speed = speed;
+    scenario
+}
+
+/// The yield holds for other runners (perfect state): from the right, at 45° from ahead,
+/// 2 s later than us (the car slows to about 6 m/s), at 5 m/s, and appearing 30 m
+/// ahead. Measured clearances 2.05 / 1.40 / 1.70 / 2.18 / 1.90 m; none leaves the lane.
+#[test]
+fn the_yield_holds_for_runners_from_either_side_at_other_speeds_and_angles() {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+    let meet = 100.0 / 15.0; // when we reach the junction (s)
+    let d = 15.0 * meet; // where a runner at 15 m/s starts to meet us there (m)
+    for (what, scenario, clearance) in [
+        ("from the right", runner(100.0, -d, FRAC_PI_2, 15.0), 1.9),
+        (
+            "at 45° from ahead",
+            runner(
+                100.0 + d * FRAC_PI_4.cos(),
+                d * FRAC_PI_4.sin(),
+                -3.0 * FRAC_PI_4,
+                15.0,
+            ),
+            1.3,
+        ),
+        (
+            "2 s late",
+            runner(100.0, 15.0 * (meet + 2.0), -FRAC_PI_2, 15.0),
+            1.6,
+        ),
+        ("at 5 m/s", runner(100.0, 5.0 * meet, -FRAC_PI_2, 5.0), 2.0),
+        ("30 m ahead", runner(30.0, 30.0, -FRAC_PI_2, 15.0), 1.8),
+    ] {
+        let outcome = run(&scenario).unwrap();
+        assert!(
+            outcome.min_distance > clearance,
+            "{what}: {}",
+            outcome.min_distance
+        );
+        assert_eq!(outcome.time_out_of_lane, 0.0, "{what}");
+    }
 }
 
 /// The radar's ±9° sees along a 70 m bend only about 2 × 70 m × 9° ≈ 22 m ahead (plus
@@ -166,7 +240,7 @@ fn the_road_offsets_of_a_bend_and_of_a_straight_road() {
 /// Seeded campaigns through the car's sensors, its estimator and the object tracker
 /// (`campaign::campaign`): 12 runs per scenario here; 200 each in `cargo run --release
 /// -p models --example obstacles` (corner 92.5 %, frontal 97.5 %, rear-end 100 %,
-/// crossing 91.5 % without contact). The counts asserted are those measured on these 12
+/// crossing 100 % without contact). The counts asserted are those measured on these 12
 /// seeded runs.
 #[test]
 fn seeded_campaigns_through_the_sensors_and_the_estimator() {
@@ -175,7 +249,7 @@ fn seeded_campaigns_through_the_sensors_and_the_estimator() {
         ("corner", CORNER.0, CORNER.1),
         ("frontal", RUNS, RUNS),
         ("rear-end", RUNS, RUNS),
-        ("crossing", MEASURED_CROSSING.0, MEASURED_CROSSING.1),
+        ("crossing", RUNS, RUNS),
     ];
     for (name, no_contact, rejoined) in expected {
         let c = campaign(name, RUNS, 0).unwrap();
@@ -183,6 +257,10 @@ fn seeded_campaigns_through_the_sensors_and_the_estimator() {
         assert_eq!(c.errors, 0, "{name}");
         assert!(c.no_contact >= no_contact, "{name}: {c:?}");
         assert!(c.rejoined >= rejoined, "{name}: {c:?}");
+        // The crossing car is let by without leaving the lane.
+        if name == "crossing" {
+            assert_eq!(c.in_lane, RUNS, "{c:?}");
+        }
     }
     assert!(campaign("no such scenario", 1, 0).is_none());
 }
@@ -191,14 +269,9 @@ fn seeded_campaigns_through_the_sensors_and_the_estimator() {
 const RUNS: usize = 12;
 /// The corner's 12-run campaign: runs without contact, and of those back in lane.
 const CORNER: (usize, usize) = (9, 9);
-/// The crossing's 12-run campaign: runs without contact, and of those back in lane.
-const MEASURED_CROSSING: (usize, usize) = (11, 8);
 
-/// With the estimator and the object tracker in the loop (seed 0), three scenarios keep
-/// clear: measured clearances 1.14 / 1.27 / 2.21 m. The crossing, which the car already
-/// handles poorly with perfect state (it leaves the road), is not asserted: seed 0
-/// passes at 0.61 m with the accelerometers fused and made contact without them; its
-/// campaign says how often it fails. The
+/// With the estimator and the object tracker in the loop (seed 0), the four scenarios
+/// keep clear: measured clearances 1.14 / 1.27 / 2.21 / 2.04 m. The
 /// position estimate stays within 0.1 m of the truth, and the track of the other car
 /// within 0.4-0.75 m (RMS, from 1 s after it starts; measured 0.34 / 0.48 / 0.62 /
 /// 0.65 m), the rear-end's car overtaking through the radars' blind spot beside us.
@@ -208,7 +281,7 @@ fn through_the_sensors_and_the_estimator_the_scenarios_hold() {
         (corner_obstacle(), Some(1.1), 0.4),
         (frontal(), Some(1.2), 0.55),
         (rear_end(), Some(2.1), 0.7),
-        (crossing(), None, 0.75),
+        (crossing(), Some(1.9), 0.75),
     ] {
         let estimated = run_estimated(&scenario, 0).unwrap();
         let distance = estimated.outcome.min_distance;

@@ -15,6 +15,8 @@ pub struct Campaign {
     pub no_contact: usize,
     /// Runs without contact that were back in their lane, for good, by the end.
     pub rejoined: usize,
+    /// Runs without contact that never left their lane.
+    pub in_lane: usize,
     /// Runs the simulator or the estimator refused (counted as failures).
     pub errors: usize,
     /// The smallest clearance over the runs without contact (m; infinite when there are
@@ -98,25 +100,34 @@ pub fn drawn(name: &str, seed: u64, k: u64) -> Option<Scenario> {
 pub fn campaign(name: &str, runs: usize, seed: u64) -> Option<Campaign> {
     use rayon::prelude::*;
     drawn(name, seed, 0)?;
-    let results: Vec<Option<(f64, bool)>> = (0..runs as u64)
+    // Per run: the clearance, back in lane by the end, never out of it.
+    let results: Vec<Option<(f64, bool, bool)>> = (0..runs as u64)
         .into_par_iter()
         .map(|k| {
             let scenario = drawn(name, seed, k)?;
             let run = super::obstacles::run_estimated(&scenario, seed.wrapping_add(k)).ok()?;
             let o = &run.outcome;
             let rejoined = o.success() && o.time_to_return.is_none_or(f64::is_finite);
-            Some((o.min_distance, rejoined))
+            Some((o.min_distance, rejoined, o.time_to_return.is_none()))
         })
         .collect();
-    let mut clearances: Vec<f64> = results.iter().map(|r| r.map_or(0.0, |(d, _)| d)).collect();
+    let mut clearances: Vec<f64> = results
+        .iter()
+        .map(|r| r.map_or(0.0, |(d, _, _)| d))
+        .collect();
     clearances.sort_by(f64::total_cmp);
-    let ok: Vec<&(f64, bool)> = results.iter().flatten().filter(|(d, _)| *d > 0.0).collect();
+    let ok: Vec<&(f64, bool, bool)> = results
+        .iter()
+        .flatten()
+        .filter(|(d, _, _)| *d > 0.0)
+        .collect();
     Some(Campaign {
         runs,
         no_contact: ok.len(),
-        rejoined: ok.iter().filter(|(_, r)| *r).count(),
+        rejoined: ok.iter().filter(|(_, r, _)| *r).count(),
+        in_lane: ok.iter().filter(|(_, _, l)| *l).count(),
         errors: results.iter().filter(|r| r.is_none()).count(),
-        min_clearance: ok.iter().map(|(d, _)| *d).fold(f64::INFINITY, f64::min),
+        min_clearance: ok.iter().map(|(d, _, _)| *d).fold(f64::INFINITY, f64::min),
         median_clearance: clearances.get(runs / 2).copied().unwrap_or(0.0),
     })
 }

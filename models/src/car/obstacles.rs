@@ -25,7 +25,7 @@ use super::cornering::{config, flop, straight, M, N};
 pub use super::road::{Road, STRAIGHT};
 use super::sensing::{estimator, CarSensors, SensingError};
 pub use super::supervisor::Pass;
-use super::supervisor::{supervise, Bump, ExactView, Seen};
+use super::supervisor::{Bump, ExactView, Seen, Supervisor, Yield};
 use super::tracking::Perception;
 use super::traffic::{
     footprint_distance, Motion, Moving, Pose, RangeSensor, CORNER_RADAR_LEFT, CORNER_RADAR_RIGHT,
@@ -64,6 +64,15 @@ pub struct Tuning {
     pub pass_by: f64,
     /// How long (s) a vehicle stays tracked after the sensors last saw it.
     pub hold: f64,
+    /// For a vehicle crossing ahead ([`Pass::Behind`]): the margin (m) kept between the
+    /// footprints when the car yields to it.
+    pub yield_margin: f64,
+    /// The speed term's weight while the car yields (and until the cruise speed is
+    /// back): weak, so that braking does not steer (`docs/theory.md` §20). 0 turns the
+    /// yield off: the bump alone then steers the car round the crossing vehicle.
+    pub w_yield: f64,
+    /// The lowest speed the car yields at (m/s).
+    pub yield_floor: f64,
 }
 
 /// The tuning of the scenarios, found by the scans in `docs/models/car.md`.
@@ -79,6 +88,9 @@ pub const TUNING: Tuning = Tuning {
     sigma: (4.0, 1.8),
     pass_by: 1.0,
     hold: 3.0,
+    yield_margin: 1.0,
+    w_yield: 10.0,
+    yield_floor: 2.0,
 };
 
 /// An obstacle scenario: the road, the other vehicle and the sensors that can see it.
@@ -201,8 +213,10 @@ pub fn scenarios() -> [(&'static str, Scenario); 4] {
 impl Scenario {
     /// Checks the settings the plant's parameters do not: the start speed (finite,
     /// 1-60 m/s: the straight-running state is solved for it), the lane width (finite
-    /// and positive), the other vehicle's speed (finite) and, on a bend, two lanes
-    /// narrower than its radius, and each sensor's settings ([`RangeSensor::check`]).
+    /// and positive), the yield's margin and weight (finite, >= 0) and lowest speed
+    /// (> 0, below the cruise speed), the other vehicle's speed (finite) and, on a bend,
+    /// two lanes narrower than its radius, and each sensor's settings
+    /// ([`RangeSensor::check`]).
     pub fn check(&self) -> Result<(), RunError> {
         let bad = |what: String| Err(RunError::Run(what));
         if !(self.start_speed >= 1.0 && self.start_speed <= 60.0) {
@@ -224,6 +238,26 @@ impl Scenario {
                 "a bend of radius {} m cannot hold two lanes of {} m",
                 1.0 / self.road.curvature.abs(),
                 self.road.lane_width
+            ));
+        }
+        let t = &self.tuning;
+        if !(t.yield_margin >= 0.0 && t.yield_margin.is_finite()) {
+            return bad(format!(
+                "the yield margin must be finite and >= 0 m, got {}",
+                t.yield_margin
+            ));
+        }
+        if !(t.w_yield >= 0.0 && t.w_yield.is_finite()) {
+            return bad(format!(
+                "the yield's speed weight must be finite and >= 0, got {}",
+                t.w_yield
+            ));
+        }
+        if !(t.yield_floor > 0.0 && t.yield_floor < t.cruise_speed) {
+            return bad(format!(
+                "the lowest yield speed must be > 0 m/s and below the cruise speed ({} m/s), \
+                 got {}",
+                t.cruise_speed, t.yield_floor
             ));
         }
         if !self.other_speed.is_finite() {
@@ -374,7 +408,7 @@ pub fn run(scenario: &Scenario) -> Result<Outcome, RunError> {
         sim,
         controller,
     } = setup(scenario)?;
-    let bump = bump(scenario);
+    let mut supervisor = supervisor(scenario);
     let mut view = ExactView::new(
         scenario.other,
         scenario.other_speed,
@@ -383,7 +417,7 @@ pub fn run(scenario: &Scenario) -> Result<Outcome, RunError> {
     );
     let mut supervised = Supervised::new(controller, |t, x: &SVector<f64, N>, c| {
         let seen = view.see(t, &pose(x));
-        supervise(&bump, seen, c)
+        supervisor.apply(&pose(x), x[3].hypot(x[4]), seen, c)
     });
     let trajectory = simulate(&plant, &mut supervised, x0, &cost, &SVector::zeros(), &sim)
         .map_err(|failure| RunError::from(failure.error))?;
@@ -453,7 +487,7 @@ pub fn run_estimated(scenario: &Scenario, seed: u64) -> Result<EstimatedOutcome,
     start[2] += 0.02;
     let ekf = estimator(plant, start).map_err(SensingError::from)?;
     let mut sensors = CarSensors::new(seed)?;
-    let bump = bump(scenario);
+    let mut supervisor = supervisor(scenario);
     let perception = RefCell::new(Perception::new(
         &scenario.sensors,
         UP,
@@ -461,12 +495,12 @@ pub fn run_estimated(scenario: &Scenario, seed: u64) -> Result<EstimatedOutcome,
         scenario.tuning.hold,
         seed ^ PERCEPTION_SEED,
     ));
-    let supervised = Supervised::new(controller, |t, _: &SVector<f64, N>, c| {
+    let supervised = Supervised::new(controller, |t, x: &SVector<f64, N>, c| {
         let seen = perception.borrow().tracked(t).map(|track| Seen {
             pose: track.pose,
             speed: track.speed,
         });
-        supervise(&bump, seen, c)
+        supervisor.apply(&pose(x), x[3].hypot(x[4]), seen, c)
     });
     let mut errors = Vec::new();
     let mut track_errors = Vec::new();
@@ -507,17 +541,28 @@ pub fn run_estimated(scenario: &Scenario, seed: u64) -> Result<EstimatedOutcome,
     })
 }
 
-/// The scenario's bump: its road, the side to pass on, and the tuning's height, shift
-/// and length.
-fn bump(scenario: &Scenario) -> Bump {
+/// The scenario's supervisor: the bump (its road, the side to pass on, and the
+/// tuning's height, shift and length) and, for a vehicle to be let by in front
+/// ([`Pass::Behind`]), the yield.
+fn supervisor(scenario: &Scenario) -> Supervisor {
     let t = &scenario.tuning;
-    Bump::new(
+    let bump = Bump::new(
         scenario.road,
         scenario.pass,
         t.w_obstacle,
         t.pass_by,
         t.sigma.0,
-    )
+    );
+    let yielding = (scenario.pass == Pass::Behind && t.w_yield > 0.0).then(|| {
+        Yield::new(
+            scenario.road,
+            t.yield_margin,
+            t.w_yield,
+            t.yield_floor,
+            (t.w_cruise, t.cruise_speed),
+        )
+    });
+    Supervisor::new(bump, yielding)
 }
 
 /// Seeds the object perception's noise apart from the state sensors' ([`CarSensors`]

@@ -77,20 +77,161 @@ impl Bump {
     }
 }
 
-/// Sets the obstacle's bump from what the supervisor sees of the other vehicle at `t`.
-pub(crate) fn supervise(
-    bump: &Bump,
-    seen: Option<Seen>,
-    c: &mut FlopController<Bike, N, M>,
-) -> Result<(), FlopError> {
-    let (weight, centre, heading, speed) = bump.place(seen);
-    c.update_params(|p| {
-        p.w_obs1 = weight;
-        p.obs1_x = centre.0;
-        p.obs1_y = centre.1;
-        p.obs1_psi = heading;
-        p.obs1_speed = speed;
-    })
+/// The speed the car yields at for a vehicle crossing its road ahead
+/// ([`Pass::Behind`], `docs/theory.md` §20): slow enough that its front reaches the
+/// crossing vehicle's path, less a margin, only once that vehicle has left our lane.
+///
+/// The speed goes to the cruise term with a weak weight. The cruise's own weight (1e5)
+/// saturates the torques just as well, but it also reaches the steering through
+/// [Φᵀ + G]⁻¹: once the brakes saturate, the law spends the steering on the speed
+/// (a turning car slows down) and steered to full lock on every yield below about
+/// 11 m/s. The laps brake with a weak term for the same reason (§21).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Yield {
+    road: Road,
+    /// Kept between the footprints, along and across the road (m).
+    margin: f64,
+    /// The speed term's weight while yielding, and after until the cruise speed is back.
+    weight: f64,
+    /// The lowest speed yielded at (m/s): the bike's tyres are not modelled to a stop.
+    floor: f64,
+    /// The cruise's own weight and speed.
+    cruise: (f64, f64),
+}
+
+/// Below this speed across our road (m/s) a vehicle is not crossing it.
+const CROSSING_SPEED: f64 = 0.5;
+
+/// Within this much of the cruise speed (m/s) after a yield, the cruise's own weight is
+/// back.
+const RECOVERED: f64 = 0.5;
+
+impl Yield {
+    /// A yield on `road` keeping `margin` metres clear, braking with the speed weight
+    /// `weight` to no less than `floor` m/s, the cruise's own weight and speed `cruise`.
+    pub(crate) fn new(
+        road: Road,
+        margin: f64,
+        weight: f64,
+        floor: f64,
+        cruise: (f64, f64),
+    ) -> Self {
+        Yield {
+            road,
+            margin,
+            weight,
+            floor,
+            cruise,
+        }
+    }
+
+    /// The highest speed (m/s) at which the car at `car` lets the vehicle `them` cross
+    /// its lane first, no lower than the floor; above the cruise speed when it need not
+    /// slow down. `None` when the vehicle is not crossing our lane, has left it, or our
+    /// car is past its path or already at it (where stopping would leave it in the way;
+    /// the bump steers it then).
+    pub(crate) fn speed(&self, car: &Pose, them: &Seen) -> Option<f64> {
+        let road = &self.road;
+        let (x, y) = (them.pose.x, them.pose.y);
+        let (lx, ly) = road.left(x, y);
+        let (s, c) = them.pose.heading.sin_cos();
+        // Its heading's components across (to the left) and along the road.
+        let (across, along) = (c * lx + s * ly, c * ly - s * lx);
+        let rate = them.speed * across;
+        if rate.abs() < CROSSING_SPEED {
+            return None;
+        }
+        // Its footprint's half extents across and along the road.
+        let half_across = (UP.length * across.abs() + UP.width * along.abs()) / 2.0;
+        let half_along = (UP.length * along.abs() + UP.width * across.abs()) / 2.0;
+        let offset = road.offset(x, y);
+        let lane = road.lane_width / 2.0 + self.margin + half_across;
+        // When it has left our lane, with the margin, the way it goes.
+        let clear = if rate < 0.0 {
+            (offset + lane) / -rate
+        } else {
+            (lane - offset) / rate
+        };
+        if clear <= 0.0 {
+            return None;
+        }
+        // Where its path crosses our lane's centre line, along the road.
+        let to_centre = (-offset / rate).max(0.0);
+        let conflict = road.arc_length(x, y) + them.speed * along * to_centre;
+        let ours = road.arc_length(car.x, car.y);
+        let half_ours = UP.length / 2.0;
+        if ours - half_ours > conflict + half_along {
+            return None;
+        }
+        let gap = conflict - half_along - self.margin - half_ours - ours;
+        if gap <= 0.0 {
+            return None;
+        }
+        Some((gap / clear).max(self.floor))
+    }
+}
+
+/// The supervisor of a scenario: where the other vehicle's bump goes and, for a vehicle
+/// crossing ahead, the speed to yield at.
+#[derive(Clone, Debug)]
+pub(crate) struct Supervisor {
+    bump: Bump,
+    yielding: Option<Yield>,
+    /// A yield has slowed the car and the cruise speed is not back yet.
+    recovering: bool,
+}
+
+impl Supervisor {
+    /// Places `bump`, and yields with `yielding` if it is set.
+    pub(crate) fn new(bump: Bump, yielding: Option<Yield>) -> Self {
+        Supervisor {
+            bump,
+            yielding,
+            recovering: false,
+        }
+    }
+
+    /// Sets the obstacle's bump and the cruise term from what the supervisor sees of the
+    /// other vehicle, our car at `car` moving at `speed` (m/s). While the car has a yield
+    /// planned (slower than the cruise or not) the bump is off: the speed plan keeps the
+    /// car out of the crossing vehicle's way, and the bump, read 1.5 s ahead, would
+    /// steer it off its lane.
+    pub(crate) fn apply(
+        &mut self,
+        car: &Pose,
+        speed: f64,
+        seen: Option<Seen>,
+        c: &mut FlopController<Bike, N, M>,
+    ) -> Result<(), FlopError> {
+        let (mut weight, centre, heading, obstacle_speed) = self.bump.place(seen);
+        let mut cruise = None;
+        if let Some(y) = &self.yielding {
+            let planned = seen.and_then(|them| y.speed(car, &them));
+            if planned.is_some() {
+                weight = 0.0;
+            }
+            if let Some(target) = planned.filter(|&v| v < y.cruise.1) {
+                self.recovering = true;
+                cruise = Some((y.weight, target));
+            } else if self.recovering && (speed - y.cruise.1).abs() > RECOVERED {
+                cruise = Some((y.weight, y.cruise.1));
+            } else {
+                self.recovering = false;
+                cruise = Some(y.cruise);
+            }
+        }
+        c.update_params(|p| {
+            p.w_obs1 = weight;
+            p.obs1_x = centre.0;
+            p.obs1_y = centre.1;
+            p.obs1_psi = heading;
+            p.obs1_speed = obstacle_speed;
+            if let Some((w, v)) = cruise {
+                p.w_cruise = w;
+                p.v_cruise = v;
+            }
+        })
+    }
 }
 
 /// Perfect sight of the other vehicle: seen when a sensor's field of view and range
@@ -137,5 +278,79 @@ impl ExactView {
                 pose: them,
                 speed: self.speed,
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::car::road::STRAIGHT;
+    use std::f64::consts::FRAC_PI_2;
+
+    /// The yield of the scenarios: 1 m of margin, to no less than 2 m/s, cruising at
+    /// 15 m/s.
+    fn yielding() -> Yield {
+        Yield::new(STRAIGHT, 1.0, 10.0, 2.0, (1e5, 15.0))
+    }
+
+    fn at(x: f64, y: f64, heading: f64, speed: f64) -> Seen {
+        Seen {
+            pose: Pose { x, y, heading },
+            speed,
+        }
+    }
+
+    const ORIGIN: Pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        heading: 0.0,
+    };
+
+    /// A car crossing square to the road from the left, its centre 100 m up the side
+    /// road at 15 m/s, leaves our lane (half a lane, the margin and half its length past
+    /// our centre line: 4.52 m) in 104.52 / 15 = 6.968 s. Our front is to stay its half
+    /// width and the margin short of its path at 100 m: our centre may go 96.41 m, at
+    /// 13.836 m/s. From 50 m up, the speed is 26.5 m/s: no need to slow down.
+    #[test]
+    fn the_yield_speed_lets_a_crossing_car_clear_our_lane_first() {
+        let y = yielding();
+        let half = (UP.length / 2.0, UP.width / 2.0);
+        let clear = (100.0 + 1.75 + 1.0 + half.0) / 15.0;
+        let gap = 100.0 - half.1 - 1.0 - half.0;
+        let speed = y.speed(&ORIGIN, &at(100.0, 100.0, -FRAC_PI_2, 15.0));
+        assert!((speed.unwrap() - gap / clear).abs() < 1e-12, "{speed:?}");
+        assert!((gap / clear - 13.836).abs() < 1e-3);
+        // From 50 m up it clears our lane before we arrive at 26.5 m/s.
+        let early = y
+            .speed(&ORIGIN, &at(100.0, 50.0, -FRAC_PI_2, 15.0))
+            .unwrap();
+        assert!((early - gap / ((50.0 + 1.75 + 1.0 + half.0) / 15.0)).abs() < 1e-12);
+        // The same from the right.
+        let right = y.speed(&ORIGIN, &at(100.0, -100.0, FRAC_PI_2, 15.0));
+        assert!((right.unwrap() - gap / clear).abs() < 1e-12);
+        // Slow and far: no slower than the floor.
+        assert_eq!(
+            y.speed(&ORIGIN, &at(100.0, 100.0, -FRAC_PI_2, 1.0)),
+            Some(2.0)
+        );
+    }
+
+    /// No yield for a car that is not crossing (parked, or driving along the road),
+    /// that has left our lane, or whose path we are past or already at.
+    #[test]
+    fn no_yield_when_the_way_is_clear_or_stopping_would_block_it() {
+        let y = yielding();
+        let crossing = at(100.0, 50.0, -FRAC_PI_2, 5.0);
+        assert!(y.speed(&ORIGIN, &crossing).is_some());
+        // Parked across the road, or driving along it.
+        assert_eq!(y.speed(&ORIGIN, &at(100.0, 0.0, -FRAC_PI_2, 0.0)), None);
+        assert_eq!(y.speed(&ORIGIN, &at(100.0, 0.0, 0.0, 15.0)), None);
+        // Past our lane, going away from it.
+        assert_eq!(y.speed(&ORIGIN, &at(100.0, -4.6, -FRAC_PI_2, 5.0)), None);
+        // Our car past its path, or with its front already at it.
+        let past = Pose { x: 103.0, ..ORIGIN };
+        assert_eq!(y.speed(&past, &crossing), None);
+        let at_it = Pose { x: 97.0, ..ORIGIN };
+        assert_eq!(y.speed(&at_it, &crossing), None);
     }
 }
