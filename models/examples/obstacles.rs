@@ -1,7 +1,8 @@
 //! The obstacle scenarios of thesis §3.5-3.6 (`models::car::obstacles`), each run with
 //! perfect state and again through the car's sensors and estimator (seed 0): prints one
 //! row of figures per run (a markdown table); then a seeded campaign of 200 runs per
-//! scenario through the sensors and estimator (about 3 min on 2 cores).
+//! scenario through the sensors and estimator, and again with perfect sight (about
+//! 5 min on 2 cores).
 //!
 //! With a directory as its argument it also writes two plots per scenario there (the
 //! docs' are `docs/models/car/obstacle_*.svg`):
@@ -13,7 +14,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use models::car::campaign::campaign;
+use models::car::campaign::{campaign, Sight};
 use models::car::obstacles::{run, run_estimated, scenarios, Outcome, Scenario};
 use models::car::traffic::{footprint_distance, UP};
 use models::plot::{line_chart, Series};
@@ -164,29 +165,32 @@ fn main() {
             return;
         }
     }
-    // The campaigns: 200 runs per scenario through the sensors and the estimator.
+    // The campaigns: 200 runs per scenario through the sensors and the estimator, and
+    // the same runs with perfect sight.
     let runs = 200;
-    let header = "\n| scenario | runs | no contact | of those, back in lane | never out of lane | refused | smallest clearance | median clearance |\n|---|---|---|---|---|---|---|---|";
+    let header = "\n| scenario | sight | runs | no contact | of those, back in lane | never out of lane | refused | smallest clearance | median clearance |\n|---|---|---|---|---|---|---|---|---|";
     if writeln!(out, "{header}").is_err() {
         return;
     }
     for (name, _) in scenarios() {
-        let Some(c) = campaign(name, runs, 0) else {
-            continue;
-        };
-        let line = format!(
-            "| {name} | {} | {} ({:.1} %) | {} | {} | {} | {:.2} m | {:.2} m |",
-            c.runs,
-            c.no_contact,
-            100.0 * c.success_rate(),
-            c.rejoined,
-            c.in_lane,
-            c.errors,
-            c.min_clearance,
-            c.median_clearance
-        );
-        if writeln!(out, "{line}").is_err() {
-            return;
+        for (sight, label) in [(Sight::Sensors, "sensors"), (Sight::Perfect, "perfect")] {
+            let Some(c) = campaign(name, runs, 0, sight) else {
+                continue;
+            };
+            let line = format!(
+                "| {name} | {label} | {} | {} ({:.1} %) | {} | {} | {} | {:.2} m | {:.2} m |",
+                c.runs,
+                c.no_contact,
+                100.0 * c.success_rate(),
+                c.rejoined,
+                c.in_lane,
+                c.errors,
+                c.min_clearance,
+                c.median_clearance
+            );
+            if writeln!(out, "{line}").is_err() {
+                return;
+            }
         }
     }
 }

@@ -4,7 +4,7 @@
 //! on red. The figures asserted were measured with
 //! `cargo run --release -p models --example obstacles`.
 
-use models::car::campaign::campaign;
+use models::car::campaign::{campaign, Sight};
 use models::car::obstacles::{
     corner_obstacle, crossing, frontal, pose, rear_end, run, run_estimated, Outcome, Road, Scenario,
 };
@@ -83,7 +83,7 @@ fn the_car_steps_aside_for_a_faster_car_from_behind_and_returns() {
 
 /// (d): the car yields to the red-light runner (`docs/theory.md` §20): it brakes so
 /// that its front reaches the runner's path only once the runner has left our lane, and
-/// never leaves its lane. Measured: 2.05 m, seen at 2.76 s, down to 12.81 m/s, 0.02 g,
+/// never leaves its lane. Measured: 2.05 m, seen at 2.76 s, down to 12.44 m/s, 0.02 g,
 /// back at 15 m/s by the end. Without the yield (its weight 0) the bump alone steers
 /// round the runner (3.43 m) and off the road, not back after 20 s.
 #[test]
@@ -95,7 +95,7 @@ fn the_car_yields_to_a_red_light_runner_and_keeps_its_lane() {
     assert_eq!(outcome.time_to_return, None);
     assert_eq!(outcome.time_out_of_lane, 0.0);
     assert!(outcome.peak_lateral_g < 0.05, "{}", outcome.peak_lateral_g);
-    assert!(outcome.min_speed > 12.5 && outcome.min_speed < 13.2);
+    assert!(outcome.min_speed > 12.2 && outcome.min_speed < 12.8);
     // It lets the runner by first: when our front reaches the runner's path (x = 100 m
     // less half the runner's width), the runner's rear has left our lane.
     let trajectory = &outcome.trajectory;
@@ -105,16 +105,23 @@ fn the_car_yields_to_a_red_light_runner_and_keeps_its_lane() {
         .position(|x| x[0] + UP.length / 2.0 >= 100.0 - UP.width / 2.0)
         .expect("it reaches the junction");
     let runner = scenario.other.pose_at(trajectory.t[arrives]);
-    assert!(runner.y + UP.length / 2.0 < -scenario.road.lane_width / 2.0);
+    assert!(
+        runner.y + UP.length / 2.0 < -scenario.road.lane_width / 2.0,
+        "{runner:?}"
+    );
     let end = trajectory.x.last().unwrap();
     assert!((end[3].hypot(end[4]) - 15.0).abs() < 0.2);
     assert!(scenario.road.offset(end[0], end[1]).abs() < 0.05);
 
+    // The bump alone: it ends 41 m to the left, beyond the road's left edge (5.25 m).
     let mut steered = crossing();
     steered.tuning.w_yield = 0.0;
     let outcome = run(&steered).unwrap();
     assert!(outcome.min_distance > 3.0, "{}", outcome.min_distance);
     assert_eq!(outcome.time_to_return, Some(f64::INFINITY));
+    let end = outcome.trajectory.x.last().unwrap();
+    let edge = 1.5 * steered.road.lane_width;
+    assert!(steered.road.offset(end[0], end[1]) > edge, "{end:?}");
 }
 
 /// The runner at (x, y) at t = 0, heading `heading`, at `speed`.
@@ -128,32 +135,46 @@ fn runner(x: f64, y: f64, heading: f64, speed: f64) -> Scenario {
     scenario
 }
 
-/// The yield holds for other runners (perfect state): from the right, at 45° from ahead,
-/// 2 s later than us (the car slows to about 6 m/s), at 5 m/s, and appearing 30 m
-/// ahead. Measured clearances 2.05 / 1.40 / 1.70 / 2.18 / 1.90 m; none leaves the lane.
+/// The yield holds for other runners (perfect state): from the right, at 45° from
+/// ahead and from behind, 2 s later than us (the car slows to about 5 m/s) and 2 s
+/// earlier, at 5 and 25 m/s, and appearing 30 m ahead. Measured clearances 2.05 / 3.40 /
+/// 10.08 / 1.71 / 17.56 / 2.19 / 1.79 / 1.91 m; none leaves the lane. A runner at 1 m/s
+/// needs a full stop: the car stands 2.3 m short of it (the bike then rolls back and its
+/// drive cannot restart it, `docs/models/car.md`).
 #[test]
 fn the_yield_holds_for_runners_from_either_side_at_other_speeds_and_angles() {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
     let meet = 100.0 / 15.0; // when we reach the junction (s)
     let d = 15.0 * meet; // where a runner at 15 m/s starts to meet us there (m)
+    let (c, s) = (d * FRAC_PI_4.cos(), d * FRAC_PI_4.sin());
     for (what, scenario, clearance) in [
         ("from the right", runner(100.0, -d, FRAC_PI_2, 15.0), 1.9),
         (
             "at 45° from ahead",
-            runner(
-                100.0 + d * FRAC_PI_4.cos(),
-                d * FRAC_PI_4.sin(),
-                -3.0 * FRAC_PI_4,
-                15.0,
-            ),
-            1.3,
+            runner(100.0 + c, s, -3.0 * FRAC_PI_4, 15.0),
+            3.2,
+        ),
+        (
+            "at 45° from behind",
+            runner(100.0 - c, s, -FRAC_PI_4, 15.0),
+            9.5,
         ),
         (
             "2 s late",
             runner(100.0, 15.0 * (meet + 2.0), -FRAC_PI_2, 15.0),
             1.6,
         ),
+        (
+            "2 s early",
+            runner(100.0, 15.0 * (meet - 2.0), -FRAC_PI_2, 15.0),
+            17.0,
+        ),
         ("at 5 m/s", runner(100.0, 5.0 * meet, -FRAC_PI_2, 5.0), 2.0),
+        (
+            "at 25 m/s",
+            runner(100.0, 25.0 * meet, -FRAC_PI_2, 25.0),
+            1.6,
+        ),
         ("30 m ahead", runner(30.0, 30.0, -FRAC_PI_2, 15.0), 1.8),
     ] {
         let outcome = run(&scenario).unwrap();
@@ -163,7 +184,14 @@ fn the_yield_holds_for_runners_from_either_side_at_other_speeds_and_angles() {
             outcome.min_distance
         );
         assert_eq!(outcome.time_out_of_lane, 0.0, "{what}");
+        let end = outcome.trajectory.x.last().unwrap();
+        assert!((end[3].hypot(end[4]) - 15.0).abs() < 0.2, "{what}");
     }
+    let mut creeping = runner(60.0, 8.0, -FRAC_PI_2, 1.0);
+    creeping.horizon = 30.0;
+    let outcome = run(&creeping).unwrap();
+    assert!(outcome.min_distance > 2.0, "{}", outcome.min_distance);
+    assert!(outcome.min_speed < 0.1, "{}", outcome.min_speed);
 }
 
 /// The radar's ±9° sees along a 70 m bend only about 2 × 70 m × 9° ≈ 22 m ahead (plus
@@ -252,7 +280,7 @@ fn seeded_campaigns_through_the_sensors_and_the_estimator() {
         ("crossing", RUNS, RUNS),
     ];
     for (name, no_contact, rejoined) in expected {
-        let c = campaign(name, RUNS, 0).unwrap();
+        let c = campaign(name, RUNS, 0, Sight::Sensors).unwrap();
         println!("{name}: {c:?}");
         assert_eq!(c.errors, 0, "{name}");
         assert!(c.no_contact >= no_contact, "{name}: {c:?}");
@@ -262,7 +290,7 @@ fn seeded_campaigns_through_the_sensors_and_the_estimator() {
             assert_eq!(c.in_lane, RUNS, "{c:?}");
         }
     }
-    assert!(campaign("no such scenario", 1, 0).is_none());
+    assert!(campaign("no such scenario", 1, 0, Sight::Perfect).is_none());
 }
 
 /// Runs per scenario (the tests run in the dev profile: about 1 s a run).

@@ -39,7 +39,8 @@ impl Campaign {
 ///   lane (±0.5 m);
 /// - `frontal`: the oncoming car's speed (10-20 m/s), distance (80-160 m) and offset (±0.5 m);
 /// - `rear-end`: the car from behind's speed (20-30 m/s) and distance (30-80 m);
-/// - `crossing`: the runner's speed (10-20 m/s) and when it reaches our lane (±1 s of us).
+/// - `crossing`: the runner's speed (10-20 m/s), when it reaches our lane's centre (±1 s
+///   of us at 15 m/s), its side (left or right) and its angle (up to 30° off square).
 ///
 /// `None` for an unknown name.
 pub fn drawn(name: &str, seed: u64, k: u64) -> Option<Scenario> {
@@ -75,14 +76,20 @@ pub fn drawn(name: &str, seed: u64, k: u64) -> Option<Scenario> {
         "crossing" => {
             let speed: f64 = rng.gen_range(10.0..20.0);
             let junction = 100.0;
-            // It reaches our lane `early` seconds before we would at 15 m/s.
+            // It reaches our lane's centre `early` seconds before we would at 15 m/s,
+            // from the left or the right, up to 30° off square.
             let early: f64 = rng.gen_range(-1.0..1.0);
             let arrival = junction / scenario.start_speed - early;
+            use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
+            let side = if rng.gen_bool(0.5) { -1.0 } else { 1.0 };
+            let heading = side * FRAC_PI_2 + rng.gen_range(-FRAC_PI_6..FRAC_PI_6);
+            let (s, c) = heading.sin_cos();
+            let run_up = speed * arrival;
             scenario.other = Motion::Straight {
                 start: Pose {
-                    x: junction,
-                    y: speed * arrival,
-                    heading: -std::f64::consts::FRAC_PI_2,
+                    x: junction - run_up * c,
+                    y: -run_up * s,
+                    heading,
                 },
                 speed,
             };
@@ -93,11 +100,21 @@ pub fn drawn(name: &str, seed: u64, k: u64) -> Option<Scenario> {
     Some(scenario)
 }
 
-/// A campaign of `runs` runs of scenario `name` ([`drawn`]), each through the car's
-/// sensors and estimator with its own noise seed, in parallel (feature `studies`).
-/// `None` for an unknown name.
+/// How the runs of a campaign see.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sight {
+    /// Perfect state and perfect sight of the other vehicle within the sensors' field
+    /// of view and range ([`super::obstacles::run`]).
+    Perfect,
+    /// Through the car's sensors and estimator and the object track, each run with its
+    /// own noise seed ([`super::obstacles::run_estimated`]).
+    Sensors,
+}
+
+/// A campaign of `runs` runs of scenario `name` ([`drawn`]) seeing by `sight`, in
+/// parallel (feature `studies`). `None` for an unknown name.
 #[cfg(feature = "studies")]
-pub fn campaign(name: &str, runs: usize, seed: u64) -> Option<Campaign> {
+pub fn campaign(name: &str, runs: usize, seed: u64, sight: Sight) -> Option<Campaign> {
     use rayon::prelude::*;
     drawn(name, seed, 0)?;
     // Per run: the clearance, back in lane by the end, never out of it.
@@ -105,8 +122,14 @@ pub fn campaign(name: &str, runs: usize, seed: u64) -> Option<Campaign> {
         .into_par_iter()
         .map(|k| {
             let scenario = drawn(name, seed, k)?;
-            let run = super::obstacles::run_estimated(&scenario, seed.wrapping_add(k)).ok()?;
-            let o = &run.outcome;
+            let o = match sight {
+                Sight::Perfect => super::obstacles::run(&scenario).ok()?,
+                Sight::Sensors => {
+                    super::obstacles::run_estimated(&scenario, seed.wrapping_add(k))
+                        .ok()?
+                        .outcome
+                }
+            };
             let rejoined = o.success() && o.time_to_return.is_none_or(f64::is_finite);
             Some((o.min_distance, rejoined, o.time_to_return.is_none()))
         })

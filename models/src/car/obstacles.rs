@@ -71,7 +71,8 @@ pub struct Tuning {
     /// back): weak, so that braking does not steer (`docs/theory.md` §20). 0 turns the
     /// yield off: the bump alone then steers the car round the crossing vehicle.
     pub w_yield: f64,
-    /// The lowest speed the car yields at (m/s).
+    /// The lowest speed (m/s) at which the yielding car approaches its stop line (the
+    /// runner's path less the margin), where it stands.
     pub yield_floor: f64,
 }
 
@@ -213,8 +214,9 @@ pub fn scenarios() -> [(&'static str, Scenario); 4] {
 impl Scenario {
     /// Checks the settings the plant's parameters do not: the start speed (finite,
     /// 1-60 m/s: the straight-running state is solved for it), the lane width (finite
-    /// and positive), the yield's margin and weight (finite, >= 0) and lowest speed
-    /// (> 0, below the cruise speed), the other vehicle's speed (finite) and, on a bend,
+    /// and positive), the cruise's speed (finite, > 0) and weight (finite, >= 0), the
+    /// yield's margin and weight (finite, >= 0) and lowest speed (> 0, below the cruise
+    /// speed), the other vehicle's speed (finite) and, on a bend,
     /// two lanes narrower than its radius, and each sensor's settings
     /// ([`RangeSensor::check`]).
     pub fn check(&self) -> Result<(), RunError> {
@@ -241,6 +243,18 @@ impl Scenario {
             ));
         }
         let t = &self.tuning;
+        if !(t.cruise_speed > 0.0 && t.cruise_speed.is_finite()) {
+            return bad(format!(
+                "the cruise speed must be finite and > 0 m/s, got {}",
+                t.cruise_speed
+            ));
+        }
+        if !(t.w_cruise >= 0.0 && t.w_cruise.is_finite()) {
+            return bad(format!(
+                "the cruise's weight must be finite and >= 0, got {}",
+                t.w_cruise
+            ));
+        }
         if !(t.yield_margin >= 0.0 && t.yield_margin.is_finite()) {
             return bad(format!(
                 "the yield margin must be finite and >= 0 m, got {}",

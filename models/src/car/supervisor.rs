@@ -93,11 +93,15 @@ pub(crate) struct Yield {
     margin: f64,
     /// The speed term's weight while yielding, and after until the cruise speed is back.
     weight: f64,
-    /// The lowest speed yielded at (m/s): the bike's tyres are not modelled to a stop.
+    /// The lowest speed (m/s) the car approaches its stop line at.
     floor: f64,
     /// The cruise's own weight and speed.
     cruise: (f64, f64),
 }
+
+/// Within this distance (m) of its stop line the yielding car is to stand: at the
+/// floor's 2 m/s, braking at 0.5 g stops it in 0.4 m.
+const STOP_DISTANCE: f64 = 1.0;
 
 /// Below this speed across our road (m/s) a vehicle is not crossing it.
 const CROSSING_SPEED: f64 = 0.5;
@@ -108,7 +112,8 @@ const RECOVERED: f64 = 0.5;
 
 impl Yield {
     /// A yield on `road` keeping `margin` metres clear, braking with the speed weight
-    /// `weight` to no less than `floor` m/s, the cruise's own weight and speed `cruise`.
+    /// `weight` to no less than `floor` m/s until the stop line, the cruise's own weight
+    /// and speed `cruise`.
     pub(crate) fn new(
         road: Road,
         margin: f64,
@@ -126,10 +131,12 @@ impl Yield {
     }
 
     /// The highest speed (m/s) at which the car at `car` lets the vehicle `them` cross
-    /// its lane first, no lower than the floor; above the cruise speed when it need not
-    /// slow down. `None` when the vehicle is not crossing our lane, has left it, or our
-    /// car is past its path or already at it (where stopping would leave it in the way;
-    /// the bump steers it then).
+    /// its lane first, no lower than the floor but 0 at the stop line (our front the
+    /// margin short of where the vehicle's footprint sweeps our lane); above the cruise
+    /// speed when it need not slow down. `None` when the vehicle is not crossing our
+    /// lane, has left it, or our front is already in its way or past it (where stopping
+    /// would leave it in the way; the bump steers it then), and for a vehicle seen with
+    /// a pose or speed that is not finite.
     pub(crate) fn speed(&self, car: &Pose, them: &Seen) -> Option<f64> {
         let road = &self.road;
         let (x, y) = (them.pose.x, them.pose.y);
@@ -138,36 +145,44 @@ impl Yield {
         // Its heading's components across (to the left) and along the road.
         let (across, along) = (c * lx + s * ly, c * ly - s * lx);
         let rate = them.speed * across;
-        if rate.abs() < CROSSING_SPEED {
+        if !(rate.is_finite() && rate.abs() >= CROSSING_SPEED) {
             return None;
         }
         // Its footprint's half extents across and along the road.
         let half_across = (UP.length * across.abs() + UP.width * along.abs()) / 2.0;
         let half_along = (UP.length * along.abs() + UP.width * across.abs()) / 2.0;
         let offset = road.offset(x, y);
+        // Its centre is in our lane, widened by the margin and its half extent, while
+        // its offset is within `lane`: from `enter` to `clear` seconds from now.
         let lane = road.lane_width / 2.0 + self.margin + half_across;
-        // When it has left our lane, with the margin, the way it goes.
-        let clear = if rate < 0.0 {
-            (offset + lane) / -rate
+        let (enter, clear) = if rate < 0.0 {
+            ((offset - lane) / -rate, (offset + lane) / -rate)
         } else {
-            (lane - offset) / rate
+            ((-lane - offset) / rate, (lane - offset) / rate)
         };
-        if clear <= 0.0 {
+        if !(clear > 0.0) {
             return None;
         }
-        // Where its path crosses our lane's centre line, along the road.
-        let to_centre = (-offset / rate).max(0.0);
-        let conflict = road.arc_length(x, y) + them.speed * along * to_centre;
-        let ours = road.arc_length(car.x, car.y);
-        let half_ours = UP.length / 2.0;
-        if ours - half_ours > conflict + half_along {
+        // Where along the road its footprint sweeps our lane meanwhile: the nearest
+        // point, less the margin, is our stop line.
+        let from = road.arc_length(x, y);
+        let drift = them.speed * along;
+        let sweep = (from + drift * enter.max(0.0), from + drift * clear);
+        let stop_line = sweep.0.min(sweep.1) - half_along - self.margin;
+        let front = road.arc_length(car.x, car.y) + UP.length / 2.0;
+        let gap = stop_line - front;
+        if !(gap >= 0.0) {
             return None;
         }
-        let gap = conflict - half_along - self.margin - half_ours - ours;
-        if gap <= 0.0 {
+        let speed = gap / clear;
+        if !speed.is_finite() {
             return None;
         }
-        Some((gap / clear).max(self.floor))
+        Some(if gap < STOP_DISTANCE {
+            0.0
+        } else {
+            speed.max(self.floor)
+        })
     }
 }
 
@@ -177,8 +192,8 @@ impl Yield {
 pub(crate) struct Supervisor {
     bump: Bump,
     yielding: Option<Yield>,
-    /// A yield has slowed the car and the cruise speed is not back yet.
-    recovering: bool,
+    /// A yield has started, and the plan or the cruise speed's return is not over.
+    yielding_now: bool,
 }
 
 impl Supervisor {
@@ -187,7 +202,7 @@ impl Supervisor {
         Supervisor {
             bump,
             yielding,
-            recovering: false,
+            yielding_now: false,
         }
     }
 
@@ -210,13 +225,18 @@ impl Supervisor {
             if planned.is_some() {
                 weight = 0.0;
             }
-            if let Some(target) = planned.filter(|&v| v < y.cruise.1) {
-                self.recovering = true;
+            // A yield starts once the plan is clearly slower than the cruise, and then
+            // keeps the weak weight while it is planned and until the cruise speed is
+            // back: the weight does not flip with a plan near the cruise speed.
+            let slower = planned.is_some_and(|v| v < y.cruise.1 - RECOVERED);
+            if slower || (self.yielding_now && planned.is_some()) {
+                self.yielding_now = true;
+                let target = planned.map_or(y.cruise.1, |v| v.min(y.cruise.1));
                 cruise = Some((y.weight, target));
-            } else if self.recovering && (speed - y.cruise.1).abs() > RECOVERED {
+            } else if self.yielding_now && (speed - y.cruise.1).abs() > RECOVERED {
                 cruise = Some((y.weight, y.cruise.1));
             } else {
-                self.recovering = false;
+                self.yielding_now = false;
                 cruise = Some(y.cruise);
             }
         }
@@ -285,7 +305,7 @@ impl ExactView {
 mod tests {
     use super::*;
     use crate::car::road::STRAIGHT;
-    use std::f64::consts::FRAC_PI_2;
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
     /// The yield of the scenarios: 1 m of margin, to no less than 2 m/s, cruising at
     /// 15 m/s.
@@ -335,8 +355,22 @@ mod tests {
         );
     }
 
+    /// At 45°, coming towards us from ahead on the left at 5 m/s, its path crossing our
+    /// centre line at 100 m: its footprint's half extent is (3.54 + 1.64)/2 · cos 45° =
+    /// 1.8314 m both ways, it leaves our lane widened to 4.5814 m in 34.5814 / 3.5355 =
+    /// 9.7811 s, and sweeps our lane from 104.58 m back to 95.42 m along the road. The stop
+    /// line is 92.587 m, our front 90.817 m short of it: 9.2850 m/s.
+    #[test]
+    fn an_angled_runner_sweeps_our_lane_towards_us() {
+        let y = yielding();
+        let angled = at(130.0, 30.0, -3.0 * FRAC_PI_4, 5.0);
+        let speed = y.speed(&ORIGIN, &angled).unwrap();
+        assert!((speed - 9.2850).abs() < 1e-4, "{speed}");
+    }
+
     /// No yield for a car that is not crossing (parked, or driving along the road),
-    /// that has left our lane, or whose path we are past or already at.
+    /// that has left our lane, or whose path our front is already in or past, nor for a
+    /// track that is not finite; a stop at the stop line.
     #[test]
     fn no_yield_when_the_way_is_clear_or_stopping_would_block_it() {
         let y = yielding();
@@ -347,10 +381,21 @@ mod tests {
         assert_eq!(y.speed(&ORIGIN, &at(100.0, 0.0, 0.0, 15.0)), None);
         // Past our lane, going away from it.
         assert_eq!(y.speed(&ORIGIN, &at(100.0, -4.6, -FRAC_PI_2, 5.0)), None);
-        // Our car past its path, or with its front already at it.
-        let past = Pose { x: 103.0, ..ORIGIN };
-        assert_eq!(y.speed(&past, &crossing), None);
-        let at_it = Pose { x: 97.0, ..ORIGIN };
-        assert_eq!(y.speed(&at_it, &crossing), None);
+        // The stop line is 100 − 0.82 − 1 = 98.18 m: our front 0.41 m short of it
+        // stands; 0.59 m past it, in the runner's way, goes on.
+        let short = Pose { x: 96.0, ..ORIGIN };
+        assert_eq!(y.speed(&short, &crossing), Some(0.0));
+        let in_the_way = Pose { x: 97.0, ..ORIGIN };
+        assert_eq!(y.speed(&in_the_way, &crossing), None);
+        // A track that is not finite.
+        for bad in [
+            at(f64::NAN, 50.0, -FRAC_PI_2, 5.0),
+            at(100.0, 50.0, f64::NAN, 5.0),
+            at(100.0, 50.0, -FRAC_PI_2, f64::NAN),
+            at(100.0, 50.0, -FRAC_PI_2, f64::INFINITY),
+            at(100.0, 50.0, 0.0, f64::INFINITY),
+        ] {
+            assert_eq!(y.speed(&ORIGIN, &bad), None, "{bad:?}");
+        }
     }
 }
