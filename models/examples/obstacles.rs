@@ -1,6 +1,7 @@
 //! The obstacle scenarios of thesis §3.5-3.6 (`models::car::obstacles`), each run with
 //! perfect state and again through the car's sensors and estimator (seed 0): prints one
-//! row of figures per run (a markdown table); then a seeded campaign of 200 runs per
+//! row of figures per run (a markdown table); the corner's clearance against where the
+//! car is parked (perfect sight); then a seeded campaign of 200 runs per
 //! scenario through the sensors and estimator, and again with perfect sight (about
 //! 5 min on 2 cores).
 //!
@@ -15,8 +16,8 @@ use std::io::Write;
 use std::path::Path;
 
 use models::car::campaign::{campaign, Sight};
-use models::car::obstacles::{run, run_estimated, scenarios, Outcome, Scenario};
-use models::car::traffic::{footprint_distance, UP};
+use models::car::obstacles::{corner_obstacle, run, run_estimated, scenarios, Outcome, Scenario};
+use models::car::traffic::{footprint_distance, Motion, UP};
 use models::plot::{line_chart, Series};
 
 /// Two plots of a run: both cars' lateral offsets along the road with the lane lines,
@@ -162,6 +163,29 @@ fn main() {
             Err(e) => format!("| {name}, estimated | failed: {e} | | | | | | | |"),
         };
         if writeln!(out, "{line}\n{estimated}").is_err() {
+            return;
+        }
+    }
+    // The corner's clearance, perfect sight, against where the car is parked: along the
+    // bend and across the lane (> 0 towards the side we pass on).
+    let along = [60.0, 90.0, 120.0];
+    let header = "\n| corner, parked at | 0.5 m right | centre | 0.5 m left |\n|---|---|---|---|";
+    if writeln!(out, "{header}").is_err() {
+        return;
+    }
+    for s in along {
+        let cells: Vec<String> = [-0.5, 0.0, 0.5]
+            .iter()
+            .map(|&offset| {
+                let mut scenario = corner_obstacle();
+                scenario.other = Motion::Parked(scenario.road.pose_at(s, offset));
+                run(&scenario).map_or_else(
+                    |e| format!("failed: {e}"),
+                    |o| format!("{:.2} m", o.min_distance),
+                )
+            })
+            .collect();
+        if writeln!(out, "| {s} m | {} |", cells.join(" | ")).is_err() {
             return;
         }
     }

@@ -83,7 +83,7 @@ fn the_car_steps_aside_for_a_faster_car_from_behind_and_returns() {
 
 /// (d): the car yields to the red-light runner (`docs/theory.md` §20): it brakes so
 /// that its front reaches the runner's path only once the runner has left our lane, and
-/// never leaves its lane. Measured: 2.05 m, seen at 2.76 s, down to 12.44 m/s, 0.02 g,
+/// never leaves its lane. Measured: 2.05 m, seen at 2.76 s, down to 12.81 m/s, 0.02 g,
 /// back at 15 m/s by the end. Without the yield (its weight 0) the bump alone steers
 /// round the runner (3.43 m) and off the road, not back after 20 s.
 #[test]
@@ -95,7 +95,7 @@ fn the_car_yields_to_a_red_light_runner_and_keeps_its_lane() {
     assert_eq!(outcome.time_to_return, None);
     assert_eq!(outcome.time_out_of_lane, 0.0);
     assert!(outcome.peak_lateral_g < 0.05, "{}", outcome.peak_lateral_g);
-    assert!(outcome.min_speed > 12.2 && outcome.min_speed < 12.8);
+    assert!(outcome.min_speed > 12.6 && outcome.min_speed < 13.0);
     // It lets the runner by first: when our front reaches the runner's path (x = 100 m
     // less half the runner's width), the runner's rear has left our lane.
     let trajectory = &outcome.trajectory;
@@ -136,11 +136,12 @@ fn runner(x: f64, y: f64, heading: f64, speed: f64) -> Scenario {
 }
 
 /// The yield holds for other runners (perfect state): from the right, at 45° from
-/// ahead and from behind, 2 s later than us (the car slows to about 5 m/s) and 2 s
-/// earlier, at 5 and 25 m/s, and appearing 30 m ahead. Measured clearances 2.05 / 3.40 /
-/// 10.08 / 1.71 / 17.56 / 2.19 / 1.79 / 1.91 m; none leaves the lane. A runner at 1 m/s
-/// needs a full stop: the car stands 2.3 m short of it (the bike then rolls back and its
-/// drive cannot restart it, `docs/models/car.md`).
+/// ahead and from behind, 2 s later than us (the car slows to about 6 m/s) and 2 s
+/// earlier, at 5 and 25 m/s, appearing 30 m ahead, and creeping across at 1 m/s.
+/// Measured clearances 2.05 / 3.34 / 10.08 / 1.70 / 17.56 / 2.18 / 1.79 / 1.90 / 2.15 m;
+/// none leaves the lane, and each is back at 15 m/s by the end. (Slower runners, which
+/// need the car to stand, are not handled: `docs/models/car.md`.) The figures print
+/// with `cargo test -p tests --test obstacles the_yield_holds -- --nocapture`.
 #[test]
 fn the_yield_holds_for_runners_from_either_side_at_other_speeds_and_angles() {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
@@ -178,6 +179,10 @@ fn the_yield_holds_for_runners_from_either_side_at_other_speeds_and_angles() {
         ("30 m ahead", runner(30.0, 30.0, -FRAC_PI_2, 15.0), 1.8),
     ] {
         let outcome = run(&scenario).unwrap();
+        println!(
+            "{what}: clearance {:.2} m, lowest speed {:.2} m/s",
+            outcome.min_distance, outcome.min_speed
+        );
         assert!(
             outcome.min_distance > clearance,
             "{what}: {}",
@@ -187,11 +192,20 @@ fn the_yield_holds_for_runners_from_either_side_at_other_speeds_and_angles() {
         let end = outcome.trajectory.x.last().unwrap();
         assert!((end[3].hypot(end[4]) - 15.0).abs() < 0.2, "{what}");
     }
+    // A runner at 1 m/s, 8 m up the side road at 60 m: 12.5 s to clear our lane.
     let mut creeping = runner(60.0, 8.0, -FRAC_PI_2, 1.0);
     creeping.horizon = 30.0;
     let outcome = run(&creeping).unwrap();
+    let end = outcome.trajectory.x.last().unwrap();
+    println!(
+        "creeping: clearance {:.2} m, lowest speed {:.2} m/s, at the end {:.2} m/s",
+        outcome.min_distance,
+        outcome.min_speed,
+        end[3].hypot(end[4])
+    );
     assert!(outcome.min_distance > 2.0, "{}", outcome.min_distance);
-    assert!(outcome.min_speed < 0.1, "{}", outcome.min_speed);
+    assert_eq!(outcome.time_out_of_lane, 0.0);
+    assert!((end[3].hypot(end[4]) - 15.0).abs() < 0.2, "{end:?}");
 }
 
 /// The radar's ±9° sees along a 70 m bend only about 2 × 70 m × 9° ≈ 22 m ahead (plus
@@ -290,6 +304,13 @@ fn seeded_campaigns_through_the_sensors_and_the_estimator() {
             assert_eq!(c.in_lane, RUNS, "{c:?}");
         }
     }
+    // With perfect sight, the same crossings.
+    let c = campaign("crossing", RUNS, 0, Sight::Perfect).unwrap();
+    assert_eq!(
+        (c.no_contact, c.in_lane, c.errors),
+        (RUNS, RUNS, 0),
+        "{c:?}"
+    );
     assert!(campaign("no such scenario", 1, 0, Sight::Perfect).is_none());
 }
 
@@ -299,7 +320,7 @@ const RUNS: usize = 12;
 const CORNER: (usize, usize) = (9, 9);
 
 /// With the estimator and the object tracker in the loop (seed 0), the four scenarios
-/// keep clear: measured clearances 1.14 / 1.27 / 2.21 / 2.04 m. The
+/// keep clear: measured clearances 1.14 / 1.27 / 2.21 / 2.05 m. The
 /// position estimate stays within 0.1 m of the truth, and the track of the other car
 /// within 0.4-0.75 m (RMS, from 1 s after it starts; measured 0.34 / 0.48 / 0.62 /
 /// 0.65 m), the rear-end's car overtaking through the radars' blind spot beside us.

@@ -1,5 +1,5 @@
 //! Seeded campaigns of the obstacle scenarios: the other vehicle drawn at random per run,
-//! each run through the car's sensors and estimator.
+//! each run through the car's sensors and estimator, or with perfect sight ([`Sight`]).
 
 use rand::{Rng, SeedableRng};
 

@@ -132,11 +132,12 @@ impl Yield {
 
     /// The highest speed (m/s) at which the car at `car` lets the vehicle `them` cross
     /// its lane first, no lower than the floor but 0 at the stop line (our front the
-    /// margin short of where the vehicle's footprint sweeps our lane); above the cruise
-    /// speed when it need not slow down. `None` when the vehicle is not crossing our
-    /// lane, has left it, or our front is already in its way or past it (where stopping
-    /// would leave it in the way; the bump steers it then), and for a vehicle seen with
-    /// a pose or speed that is not finite.
+    /// margin short of where the vehicle's footprint sweeps our lane) unless the vehicle
+    /// is about to clear; above the cruise speed when it need not slow down. `None` when
+    /// the vehicle is not crossing our lane, has left it, or our front is already where
+    /// its footprint sweeps or past it (where stopping would leave it in the way; the
+    /// bump steers it then), and for a vehicle seen with a pose or speed that is not
+    /// finite.
     pub(crate) fn speed(&self, car: &Pose, them: &Seen) -> Option<f64> {
         let road = &self.road;
         let (x, y) = (them.pose.x, them.pose.y);
@@ -171,14 +172,16 @@ impl Yield {
         let stop_line = sweep.0.min(sweep.1) - half_along - self.margin;
         let front = road.arc_length(car.x, car.y) + UP.length / 2.0;
         let gap = stop_line - front;
-        if !(gap >= 0.0) {
+        // Past the stop line but short of the runner's footprint (within the margin,
+        // braked late or moved by a track's noise): still a stop.
+        if !(gap >= -self.margin) {
             return None;
         }
-        let speed = gap / clear;
+        let speed = gap.max(0.0) / clear;
         if !speed.is_finite() {
             return None;
         }
-        Some(if gap < STOP_DISTANCE {
+        Some(if gap < STOP_DISTANCE && speed < self.floor {
             0.0
         } else {
             speed.max(self.floor)
@@ -382,11 +385,19 @@ mod tests {
         // Past our lane, going away from it.
         assert_eq!(y.speed(&ORIGIN, &at(100.0, -4.6, -FRAC_PI_2, 5.0)), None);
         // The stop line is 100 − 0.82 − 1 = 98.18 m: our front 0.41 m short of it
-        // stands; 0.59 m past it, in the runner's way, goes on.
+        // stands, and so does our front 0.59 m past it (short of the runner's side at
+        // 99.18 m); 1.09 m past it, where the runner's footprint sweeps, it goes on.
         let short = Pose { x: 96.0, ..ORIGIN };
         assert_eq!(y.speed(&short, &crossing), Some(0.0));
-        let in_the_way = Pose { x: 97.0, ..ORIGIN };
+        let past_the_line = Pose { x: 97.0, ..ORIGIN };
+        assert_eq!(y.speed(&past_the_line, &crossing), Some(0.0));
+        let in_the_way = Pose { x: 97.5, ..ORIGIN };
         assert_eq!(y.speed(&in_the_way, &crossing), None);
+        // At the line with the runner about to clear (its rear 0.1 m from leaving our
+        // widened lane, at 5 m/s: 0.02 s): the floor, not a stop.
+        let leaving = at(100.0, -4.42, -FRAC_PI_2, 5.0);
+        let speed = y.speed(&short, &leaving).unwrap();
+        assert!((speed - 0.41 / 0.02).abs() < 1e-6, "{speed}");
         // A track that is not finite.
         for bad in [
             at(f64::NAN, 50.0, -FRAC_PI_2, 5.0),
