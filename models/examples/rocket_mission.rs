@@ -14,7 +14,7 @@ use flop_runtime::SVector;
 use models::plot::{line_chart, Series};
 use models::rocket::campaign::descent_campaign;
 use models::rocket::landing::Touchdown;
-use models::rocket::mission::{fly, Mission, MissionResult, PHASES, PHASE_ENGINES};
+use models::rocket::mission::{fly, Aiming, Mission, MissionResult, PHASES, PHASE_ENGINES};
 use models::rocket::{rigid_body, Rocket, N};
 
 /// A plotted point (x, y) of the sample at time t, state x, index i.
@@ -58,37 +58,52 @@ fn main() -> Result<(), String> {
         );
     }
     report("calm", result.touchdown.as_ref());
-    for kmh in [50.0, 70.0, 90.0, -50.0] {
-        let mut windy = nominal.clone();
-        windy.wind = (kmh / 3.6, 0.0);
-        let label = if kmh > 0.0 {
-            format!("{kmh} km/h tailwind")
-        } else {
-            format!("{} km/h headwind", -kmh)
-        };
-        report(&label, flown(&windy)?.touchdown.as_ref());
-    }
-    for shift in [-1000.0, -500.0, -250.0, 250.0, 500.0, 1000.0] {
-        let mut moved = nominal.clone();
-        moved.downrange += shift;
-        report(
-            &format!("pad {shift:+.0} m"),
-            flown(&moved)?.touchdown.as_ref(),
+    for aiming in [Aiming::Predicted, Aiming::StopPoint] {
+        let mut nominal = nominal.clone();
+        nominal.tuning.aiming = aiming;
+        models::say!("the entry burn's aim: {aiming:?}");
+        if aiming != Mission::nominal().tuning.aiming {
+            report("calm", flown(&nominal)?.touchdown.as_ref());
+        }
+        for kmh in [50.0, 70.0, 90.0, -50.0] {
+            let mut windy = nominal.clone();
+            windy.wind = (kmh / 3.6, 0.0);
+            let label = if kmh > 0.0 {
+                format!("{kmh} km/h tailwind")
+            } else {
+                format!("{} km/h headwind", -kmh)
+            };
+            report(&label, flown(&windy)?.touchdown.as_ref());
+        }
+        let mut crosswind = nominal.clone();
+        crosswind.wind = (0.0, 50.0 / 3.6);
+        report("50 km/h crosswind", flown(&crosswind)?.touchdown.as_ref());
+        for shift in [
+            -5000.0, -1000.0, -500.0, -250.0, 250.0, 500.0, 1000.0, 5000.0,
+        ] {
+            let mut moved = nominal.clone();
+            moved.downrange += shift;
+            report(
+                &format!("pad {shift:+.0} m"),
+                flown(&moved)?.touchdown.as_ref(),
+            );
+        }
+        let c = descent_campaign(0, 200, aiming);
+        models::say!(
+            "campaign of 200 descents, seed 0 (wind 0-50 km/h, mass, drag, thrust): {} within \
+             the limits ({:.1} %), {} more soft but off the pad; over the limits (down, across, \
+             tilt, rate, miss): {:?}; worst {:.1} m/s down, {:.2} m/s across, {:.0} m off; \
+             median miss {:.0} m",
+            c.landed,
+            100.0 * c.success_rate(),
+            c.off_the_pad(),
+            c.over,
+            c.worst[0],
+            c.worst[1],
+            c.worst[3],
+            c.median_miss
         );
     }
-    let c = descent_campaign(0, 200);
-    models::say!(
-        "campaign of 200 descents, seed 0 (wind 0-50 km/h, mass, drag, thrust): {} within \
-         the limits ({:.1} %), {} more soft but off the pad; over the limits (down, across, \
-         tilt, rate, miss): {:?}; worst {:.1} m/s down, {:.2} m/s across, {:.0} m off",
-        c.landed,
-        100.0 * c.success_rate(),
-        c.off_the_pad(),
-        c.over,
-        c.worst[0],
-        c.worst[1],
-        c.worst[3]
-    );
     let Some(dir) = std::env::args().nth(1) else {
         return Ok(());
     };

@@ -23,7 +23,7 @@ use crate::rocket::baseline::Hoverslam;
 use crate::rocket::campaign::{campaign, descent_campaign};
 use crate::rocket::flight::{run_with, Pilot};
 use crate::rocket::landing::{base_altitude, plant, Landing, Touchdown, LIMITS};
-use crate::rocket::mission::{fly as fly_mission, Mission, PHASES};
+use crate::rocket::mission::{fly as fly_mission, Aiming, Mission, PHASES};
 use crate::rocket::{rigid_body, Rocket, M, N};
 use crate::say;
 
@@ -260,8 +260,8 @@ pub fn compare(landing: &Landing, out: &Path) -> Result<(), String> {
 
 /// `flop sweep rocket`: a seeded campaign of `runs` landings
 /// ([`crate::rocket::campaign::drawn`]) flown by FLOP and by the baseline, and one of
-/// `runs` whole descents ([`crate::rocket::campaign::drawn_descent`]) flown by FLOP,
-/// tallied.
+/// `runs` whole descents ([`crate::rocket::campaign::drawn_descent`]) flown by FLOP with
+/// the entry burn unaimed and aimed ([`Aiming`]), tallied.
 pub fn sweep(runs: usize, seed: u64) -> Result<(), String> {
     crate::config::check_runs(runs)?;
     say!(
@@ -284,16 +284,18 @@ pub fn sweep(runs: usize, seed: u64) -> Result<(), String> {
     say!(
         "rocket descent campaign: {runs} descents from the flip, seed {seed} (wind 0-50 km/h at every height, mass, drag and thrust errors)"
     );
-    let c = descent_campaign(seed, runs);
-    tally_line(
-        &format!(
-            "FLOP      descents within the limits: {} ({} %); soft but off the pad: {};",
-            c.landed,
-            fixed(100.0 * c.success_rate(), 1),
-            c.off_the_pad()
-        ),
-        &c,
-    );
+    for (label, aiming) in [("no aim", Aiming::StopPoint), ("aimed", Aiming::Predicted)] {
+        let c = descent_campaign(seed, runs, aiming);
+        tally_line(
+            &format!(
+                "FLOP, entry burn {label:<6} descents within the limits: {} ({} %); soft but off the pad: {};",
+                c.landed,
+                fixed(100.0 * c.success_rate(), 1),
+                c.off_the_pad()
+            ),
+            &c,
+        );
+    }
     Ok(())
 }
 

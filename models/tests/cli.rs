@@ -1496,10 +1496,14 @@ fn rocket_landings_run_and_sweep() {
             && stdout.contains("baseline  within the limits: 13 (54.2 %)"),
         "{stdout}"
     );
-    // The whole descents' campaign: none on the pad, 16 soft but off it.
+    // The whole descents' campaigns: none on the pad; unaimed 22 soft but off it,
+    // aimed all 24.
     assert!(
-        stdout
-            .contains("FLOP      descents within the limits: 0 (0.0 %); soft but off the pad: 16"),
+        stdout.contains(
+            "FLOP, entry burn no aim descents within the limits: 0 (0.0 %); soft but off the pad: 22"
+        ) && stdout.contains(
+            "FLOP, entry burn aimed  descents within the limits: 0 (0.0 %); soft but off the pad: 24"
+        ),
         "{stdout}"
     );
     for (body, expected) in [

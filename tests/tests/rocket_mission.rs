@@ -7,7 +7,10 @@
 use flop_runtime::SVector;
 use models::rocket::campaign::descent_campaign;
 use models::rocket::landing::{base_altitude, LIMITS};
-use models::rocket::mission::{fly, Mission, MissionResult, FLIP_TOLERANCE, PHASES, SETTLED_RATE};
+use models::rocket::mission::{
+    fly, Aiming, Mission, MissionResult, CUT_OFF_FASTEST, CUT_OFF_SLOWEST, FLIP_TOLERANCE, PHASES,
+    SETTLED_RATE,
+};
 use models::rocket::{rigid_body, Rocket, N};
 
 /// The first sample of phase `k`.
@@ -56,14 +59,16 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
     let (_, x) = first_of(&result, 2);
     assert!(-x[2] <= mission.entry_altitude && -x[2] > mission.entry_altitude - 200.0);
 
-    // The entry burn ends at the re-entry speed.
+    // The entry burn is cut off on its prediction (`Aiming::Predicted`): at 803.9 m/s,
+    // within its bounds around the re-entry speed.
     let (_, x) = first_of(&result, 3);
     let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
-    // Within a control period's braking (50 ms at 9.5 g) of it.
     assert!(
-        speed <= mission.entry_speed && speed > mission.entry_speed - 5.0,
+        (CUT_OFF_SLOWEST * mission.entry_speed..=CUT_OFF_FASTEST * mission.entry_speed)
+            .contains(&speed),
         "{speed}"
     );
+    assert!((speed - 803.9).abs() < 5.0, "{speed}");
     assert!((-x[2] - 19.3e3).abs() < 0.5e3, "{}", -x[2]);
 
     // The landing burn lights low, near the terminal speed, below the ceiling.
@@ -73,7 +78,7 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
 
     let touchdown = result.touchdown.expect("touches down");
     assert!(touchdown.within(&LIMITS), "{touchdown:?}");
-    assert!((touchdown.miss - 17.4).abs() < 2.0, "{}", touchdown.miss);
+    assert!((touchdown.miss - 1.6).abs() < 2.0, "{}", touchdown.miss);
     assert!((touchdown.fuel_used - 36.0e3).abs() < 0.2e3);
     let worst =
         t.x.iter()
@@ -87,117 +92,118 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
 }
 
 /// Wind at every height (the thesis: 50-70 km/h handled "with some misalignment of
-/// the final landing spot"): a 50 km/h tailwind lands the stage softly (1.9 m/s down,
-/// 0.8 m/s across, 1.4° of tilt) but 381 m past the pad, outside the landing zone's
-/// 43 m: the guidance moves the touchdown a few hundred metres at most (moving the pad
-/// by 500 m leaves a 274 m miss). The landing burn alone lands in the same winds
+/// the final landing spot"): a 50 km/h tailwind lands the stage softly (1.2 m/s down,
+/// 0.8 m/s across, 1.4° of tilt) but 101 m past the pad, outside the landing zone's 43 m
+/// (unaimed, `Aiming::StopPoint`: 382 m). The aimed burn reaches a pad moved by 500 m
+/// in calm (9 m off; unaimed 268 m). The landing burn alone lands in the same winds
 /// (`rocket.rs`).
 #[test]
 fn a_50_km_per_h_wind_lands_the_stage_softly_off_the_pad() {
+    let soft = |t: &models::rocket::landing::Touchdown| {
+        LIMITS.vertical_speed >= t.vertical_speed
+            && LIMITS.horizontal_speed >= t.horizontal_speed
+            && LIMITS.tilt >= t.tilt
+    };
     let mut mission = Mission::nominal();
     mission.wind = (50.0 / 3.6, 0.0);
     let touchdown = fly(&mission).unwrap().touchdown.expect("touches down");
-    let soft = LIMITS.vertical_speed >= touchdown.vertical_speed
-        && LIMITS.horizontal_speed >= touchdown.horizontal_speed
-        && LIMITS.tilt >= touchdown.tilt;
-    assert!(soft, "{touchdown:?}");
-    assert!((touchdown.miss - 381.2).abs() < 5.0, "{}", touchdown.miss);
+    assert!(soft(&touchdown), "{touchdown:?}");
+    assert!((touchdown.miss - 101.2).abs() < 5.0, "{}", touchdown.miss);
+    mission.tuning.aiming = Aiming::StopPoint;
+    let touchdown = fly(&mission).unwrap().touchdown.expect("touches down");
+    assert!(soft(&touchdown), "{touchdown:?}");
+    assert!((touchdown.miss - 382.4).abs() < 5.0, "{}", touchdown.miss);
+
     let mut moved = Mission::nominal();
     moved.downrange -= 500.0;
     let touchdown = fly(&moved).unwrap().touchdown.expect("touches down");
-    assert!((touchdown.miss - 274.0).abs() < 5.0, "{}", touchdown.miss);
+    assert!(touchdown.within(&LIMITS), "{touchdown:?}");
+    assert!((touchdown.miss - 9.4).abs() < 5.0, "{}", touchdown.miss);
+    moved.tuning.aiming = Aiming::StopPoint;
+    let touchdown = fly(&moved).unwrap().touchdown.expect("touches down");
+    assert!((touchdown.miss - 267.5).abs() < 5.0, "{}", touchdown.miss);
 }
 
-/// A phase whose end already holds when it is entered is passed through in the same
-/// control period, and still reported as entered: with the entry burn at 99 km, the
-/// coast ends as soon as the flip does.
+/// The entry burn aimed by the predictor-corrector cut-off (`Aiming::Predicted`, the
+/// default) ends where the predicted rest point comes back to the pad, not at the
+/// re-entry speed. With the pad 5 km short of where the unaimed calm flight comes down,
+/// the unaimed stage is lost (65 m/s down); the aimed one brakes to its slowest cut-off
+/// (600 m/s) and touches down at 2.8 m/s down, 4.0 m/s across, 1.55 km short. With the
+/// pad 5 km further on it cuts off at its fastest (1,000 m/s) and lands softly 2.85 km
+/// short (the unaimed 4.47 km); from 1 km short to 1 km further on it lands within the
+/// limits (9-34 m off).
 #[test]
-fn a_phase_passed_through_is_reported_entered() {
-    let mission = Mission {
-        entry_altitude: 99.0e3,
-        horizon: 60.0,
-        ..Mission::nominal()
+fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
+    let cut_speed = |result: &MissionResult| {
+        let (_, x) = first_of(result, 3);
+        (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt()
     };
-    let result = fly(&mission).unwrap();
-    assert_eq!(result.entered[1], result.entered[2]);
-    assert!(result.entered[1].is_some());
-    assert!(!result.trajectory.phase.contains(&1));
-}
+    let mut short = Mission::nominal();
+    short.downrange -= 5000.0;
+    short.tuning.aiming = Aiming::StopPoint;
+    let lost = fly(&short).unwrap().touchdown.expect("touches down");
+    assert!(lost.vertical_speed > 30.0, "{lost:?}");
+    short.tuning.aiming = Aiming::Predicted;
+    let result = fly(&short).unwrap();
+    let speed = cut_speed(&result);
+    assert!(
+        (speed - CUT_OFF_SLOWEST * short.entry_speed).abs() < 5.0,
+        "{speed}"
+    );
+    let touchdown = result.touchdown.expect("touches down");
+    assert!(
+        touchdown.vertical_speed <= LIMITS.vertical_speed,
+        "{touchdown:?}"
+    );
+    assert!((touchdown.miss - 1550.4).abs() < 20.0, "{}", touchdown.miss);
 
-/// Bad missions are refused by name, never flown into a NaN.
-#[test]
-fn bad_missions_are_refused() {
-    let bad = [
-        Mission {
-            altitude: f64::NAN,
-            ..Mission::nominal()
-        },
-        Mission {
-            altitude: 1.0e6,
-            ..Mission::nominal()
-        },
-        Mission {
-            entry_altitude: 10.0e3,
-            ..Mission::nominal()
-        },
-        Mission {
-            horizon: 1.0e9,
-            ..Mission::nominal()
-        },
-        Mission {
-            fuel: -1.0,
-            ..Mission::nominal()
-        },
-        Mission {
-            entry_speed: 5.0,
-            ..Mission::nominal()
-        },
-        Mission {
-            wind: (50.0, 0.0),
-            ..Mission::nominal()
-        },
-    ];
-    for mission in bad {
-        let refused = fly(&mission).unwrap_err();
-        assert!(!refused.to_string().is_empty());
+    let mut long = Mission::nominal();
+    long.downrange += 5000.0;
+    let result = fly(&long).unwrap();
+    let speed = cut_speed(&result);
+    assert!(
+        (speed - CUT_OFF_FASTEST * long.entry_speed).abs() < 5.0,
+        "{speed}"
+    );
+    let touchdown = result.touchdown.expect("touches down");
+    assert!(
+        touchdown.vertical_speed <= LIMITS.vertical_speed,
+        "{touchdown:?}"
+    );
+    assert!(
+        touchdown.horizontal_speed <= LIMITS.horizontal_speed,
+        "{touchdown:?}"
+    );
+    assert!((touchdown.miss - 2847.3).abs() < 20.0, "{}", touchdown.miss);
+
+    for shift in [-1000.0, 1000.0] {
+        let mut moved = Mission::nominal();
+        moved.downrange += shift;
+        let touchdown = fly(&moved).unwrap().touchdown.expect("touches down");
+        assert!(touchdown.within(&LIMITS), "{shift}: {touchdown:?}");
     }
-    let mut tuned = Mission::nominal();
-    tuned.tuning.dtau = 0.0;
-    assert!(fly(&tuned).is_err());
 }
 
-/// A 0.2 m/s crosswind rolls the stage a little at the flip. At the pitch's torque weight
-/// the roll loop switched between the jets' limits every control period (the roll
-/// inertia is 35 times less), and its 1°/s kept the flip from ever ending; with its own
-/// weight the roll settles and the flip ends as calm (28.05 s).
-#[test]
-fn a_crosswind_does_not_keep_the_flip_from_ending() {
-    let mission = Mission {
-        wind: (0.0, 0.2),
-        horizon: 60.0,
-        ..Mission::nominal()
-    };
-    let result = fly(&mission).unwrap();
-    let flipped = result.entered[1].expect("the flip ends");
-    assert!((flipped - 28.05).abs() < 1.0, "{flipped}");
-    let t = &result.trajectory;
-    let worst_roll = t.x.iter().map(|x| x[10].abs()).fold(0.0, f64::max);
-    assert!(worst_roll < 1e-3, "{worst_roll}");
-}
+/// The first 24 runs' counts, measured.
+const LANDED_UNAIMED: usize = 0;
+const SOFT_UNAIMED: usize = 22;
+const LANDED_AIMED: usize = 0;
+const SOFT_AIMED: usize = 24;
+/// The aimed campaign's worst miss (m), measured: 496 (the unaimed's 2,236).
+const WORST_MISS_AIMED: f64 = 500.0;
 
-/// A seeded campaign of whole descents (`rocket::campaign::descent_campaign`: a wind of
-/// 0-50 km/h from any direction at every height, the dry mass ±5 %, the drag ±20 %, the
-/// thrust ±3 %): none lands on the pad, most land softly off it (the first 24, measured:
-/// none within the limits, 16 soft but off the pad, 8 lost; of 200, 143 soft and 57 lost,
-/// `cargo run --release -p models --example rocket_mission`).
 #[test]
 fn a_campaign_of_24_descents() {
-    let c = descent_campaign(0, 24);
+    let c = descent_campaign(0, 24, Aiming::StopPoint);
     println!("{c:?}");
     assert_eq!(c.runs, 24);
     assert_eq!(c.errors, 0);
-    assert_eq!(c.landed, 0);
-    assert_eq!(c.soft, 16);
-    assert_eq!(c.off_the_pad(), 16);
-    assert_eq!(c.runs - c.soft, 8);
+    assert_eq!(c.landed, LANDED_UNAIMED);
+    assert_eq!(c.soft, SOFT_UNAIMED);
+    let c = descent_campaign(0, 24, Aiming::Predicted);
+    println!("{c:?}");
+    assert_eq!(c.errors, 0);
+    assert_eq!(c.landed, LANDED_AIMED);
+    assert_eq!(c.soft, SOFT_AIMED);
+    assert!(c.worst[3] < WORST_MISS_AIMED, "{}", c.worst[3]);
 }

@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 
 use super::flight::{run_with, Pilot};
 use super::landing::{ignition_altitude, Landing, Touchdown, Uncertainty, LIMITS};
-use super::mission::{fly, Mission};
+use super::mission::{fly, Aiming, Mission};
 
 /// The run `k` of a campaign seeded by `seed`: its own random stream.
 fn stream(seed: u64, k: u64) -> rand_chacha::ChaCha8Rng {
@@ -89,6 +89,8 @@ pub struct Campaign {
     pub worst: [f64; 4],
     /// The median propellant burnt (kg).
     pub median_fuel: f64,
+    /// The median miss of the soft landings (m; NaN with none).
+    pub median_miss: f64,
 }
 
 impl Campaign {
@@ -124,8 +126,10 @@ fn one(seed: u64, k: u64, pilot: &Pilot) -> Result<Figures, ()> {
     Ok(touchdown.as_ref().map(figures))
 }
 
-fn one_descent(seed: u64, k: u64) -> Result<Figures, ()> {
-    let result = fly(&drawn_descent(seed, k)).map_err(|_| ())?;
+fn one_descent(seed: u64, k: u64, aiming: Aiming) -> Result<Figures, ()> {
+    let mut mission = drawn_descent(seed, k);
+    mission.tuning.aiming = aiming;
+    let result = fly(&mission).map_err(|_| ())?;
     Ok(result.touchdown.as_ref().map(figures))
 }
 
@@ -145,10 +149,10 @@ fn each(
     }
 }
 
-/// A campaign of `runs` whole descents ([`drawn_descent`]) flown by FLOP, in parallel
-/// with the feature `studies`.
-pub fn descent_campaign(seed: u64, runs: usize) -> Campaign {
-    tally(runs, &each(runs, |k| one_descent(seed, k)))
+/// A campaign of `runs` whole descents ([`drawn_descent`]) flown by FLOP, the entry burn
+/// aimed by `aiming`, in parallel with the feature `studies`.
+pub fn descent_campaign(seed: u64, runs: usize, aiming: Aiming) -> Campaign {
+    tally(runs, &each(runs, |k| one_descent(seed, k, aiming)))
 }
 
 /// A campaign of `runs` landings ([`drawn`]) flown by `pilot`, in parallel with the
@@ -183,6 +187,12 @@ fn tally(runs: usize, results: &[Result<Figures, ()>]) -> Campaign {
     let mut fuel: Vec<f64> = touched.iter().map(|f| f[5]).collect();
     fuel.sort_by(f64::total_cmp);
     let within = |f: &&[f64; 6], upto: usize| (0..upto).all(|k| f[k] <= limits[k]);
+    let mut misses: Vec<f64> = touched
+        .iter()
+        .filter(|f| within(f, 4))
+        .map(|f| f[4])
+        .collect();
+    misses.sort_by(f64::total_cmp);
     Campaign {
         runs,
         landed: touched.iter().filter(|f| within(f, 5)).count(),
@@ -192,5 +202,6 @@ fn tally(runs: usize, results: &[Result<Figures, ()>]) -> Campaign {
         over,
         worst,
         median_fuel: fuel.get(fuel.len() / 2).copied().unwrap_or(f64::NAN),
+        median_miss: misses.get(misses.len() / 2).copied().unwrap_or(f64::NAN),
     }
 }

@@ -334,19 +334,26 @@ pub(super) fn hamilton(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
     ]
 }
 
-/// The attitude the guidance asks for at `x`: upright, tilted so that the thrust's
-/// horizontal part gives the acceleration −(v_h + p_h / τ) · 2/τ (the pad at the origin)
-/// while its vertical part carries g + a_ref,
-/// the tilt at most `max_tilt`, and less in the last metres (`upright_below`). The tilt
-/// is a rotation of the upright attitude about the horizontal axis across the wanted
-/// acceleration.
-pub fn guided_attitude(plant: &Rocket, tuning: &LandingTuning, x: &SVector<f64, N>) -> [f64; 4] {
-    let (vn, ve, _) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+/// The horizontal acceleration (north, east; m/s²) the landing guidance asks for with
+/// the base `base` m over the pad, offset `offset` (north, east; m) from it, drifting
+/// at `drift` (m/s) and falling at `fall` (m/s), as `tuning.law` says, bounded by what
+/// the tilt it allows gives: (g + a_ref) tan θ, θ at most `max_tilt`, less in the last
+/// metres (`upright_below`). The attitude ([`guided_attitude`]) and the entry burn's
+/// predictor (`super::predictor`) both fly it.
+pub fn landing_acceleration(
+    tuning: &LandingTuning,
+    g: f64,
+    base: f64,
+    offset: (f64, f64),
+    drift: (f64, f64),
+    fall: f64,
+) -> (f64, f64) {
+    let ((pn, pe), (vn, ve)) = (offset, drift);
     let tau = tuning.guidance_time;
     let (an, ae) = match tuning.law {
         GuidanceLaw::Damped => {
             // The velocity the offset asks for, −p_h / τ, at most the approach speed.
-            let (mut cn, mut ce) = (x[0] / tau, x[1] / tau);
+            let (mut cn, mut ce) = (pn / tau, pe / tau);
             let asked = cn.hypot(ce);
             if asked > tuning.approach_speed {
                 let cap = tuning.approach_speed / asked;
@@ -362,11 +369,10 @@ pub fn guided_attitude(plant: &Rocket, tuning: &LandingTuning, x: &SVector<f64, 
             // τ the offset is given up and only the drift is taken off (the pull fading
             // out over the τ before): a stage that lunges at the pad in the last seconds
             // touches down fast across.
-            let (_, _, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
-            let t_go = (vd - tuning.touchdown_speed) / tuning.deceleration;
+            let t_go = (fall - tuning.touchdown_speed) / tuning.deceleration;
             // The pull fades out over the τ before the last τ.
             let pull = 1.5 * ((t_go - tau) / tau).clamp(0.0, 1.0) / t_go.max(tau);
-            let (mut cn, mut ce) = (pull * x[0], pull * x[1]);
+            let (mut cn, mut ce) = (pull * pn, pull * pe);
             let asked = cn.hypot(ce);
             if asked > tuning.approach_speed {
                 let cap = tuning.approach_speed / asked;
@@ -377,15 +383,39 @@ pub fn guided_attitude(plant: &Rocket, tuning: &LandingTuning, x: &SVector<f64, 
         }
     };
     let wanted = an.hypot(ae);
-    let fade = (base_altitude(plant, x) / tuning.upright_below).clamp(0.0, 1.0);
+    let fade = (base / tuning.upright_below).clamp(0.0, 1.0);
     // The thrust's vertical part carries the weight and the schedule's deceleration,
     // g + a_ref; a lean of θ gives (g + a_ref) tan θ across.
-    let vertical = plant.params.g0 + tuning.deceleration;
-    let tilt = (wanted / vertical).atan().min(tuning.max_tilt * fade);
+    let most = (g + tuning.deceleration) * (tuning.max_tilt * fade).tan();
+    if wanted > most {
+        let cap = most / wanted;
+        (an * cap, ae * cap)
+    } else {
+        (an, ae)
+    }
+}
+
+/// The attitude the guidance asks for at `x`: upright, tilted so that the thrust's
+/// horizontal part gives [`landing_acceleration`] (the pad at the origin) while its
+/// vertical part carries g + a_ref. The tilt is a rotation of the upright attitude about
+/// the horizontal axis across the wanted acceleration.
+pub fn guided_attitude(plant: &Rocket, tuning: &LandingTuning, x: &SVector<f64, N>) -> [f64; 4] {
+    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let g = plant.params.g0;
+    let (an, ae) = landing_acceleration(
+        tuning,
+        g,
+        base_altitude(plant, x),
+        (x[0], x[1]),
+        (vn, ve),
+        vd,
+    );
+    let wanted = an.hypot(ae);
     let up = pitched(std::f64::consts::FRAC_PI_2);
     if wanted < 1e-12 {
         return up;
     }
+    let tilt = (wanted / (g + tuning.deceleration)).atan();
     // The nose leans towards the acceleration: about the axis up × a = (ae, −an, 0)/|a|
     // in north-east-down, whose rotation takes up (0, 0, −1) towards (an, ae, 0).
     let (s, c) = (0.5 * tilt).sin_cos();

@@ -10,7 +10,9 @@
 //! 3. **entry burn**: three engines brake the stage to the re-entry speed (the thesis's
 //!    "reducing the effect of gravity using the main engines"; Q_reentry weights the
 //!    attitude, the velocity against v_T and the rates). It ends when the speed falls to
-//!    |v_T|.
+//!    |v_T|, which the supervisor sets, aimed ([`Aiming::Predicted`]), when a prediction
+//!    of the rest of the flight (`rocket/predictor.rs`) puts the stage's rest point on
+//!    the pad.
 //! 4. **descent**: engines off, the grid fins deployed, the attitude held against the
 //!    velocity through the air and leaned so that the air's force carries the stage
 //!    towards the pad. It ends when the stage falls at the speed of the landing burn's
@@ -36,16 +38,26 @@ use super::landing::{
     Touchdown, Uncertainty, MIN_THROTTLE, STEP,
 };
 use super::steering::{
-    against_the_air, descent_guidance, entry_velocity, ignition_speed, pointing, unit,
+    against_the_air, aim_entry_burn, descent_guidance, entry_velocity, ignition_speed, pointing,
+    unit,
 };
 use super::{pitched, M, N};
 
-pub use super::steering::IGNITION_CEILING;
+pub use super::steering::{CUT_OFF_FASTEST, CUT_OFF_SLOWEST, IGNITION_CEILING};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
 /// How far short of the pad the nominal flight starts (m): where its calm flight comes
-/// down, as a drone ship is placed on the predicted impact point.
+/// down with the entry burn unaimed ([`Aiming::StopPoint`]), as a drone ship is placed on
+/// the predicted impact point.
 pub const NOMINAL_DOWNRANGE: f64 = 365.66e3;
+
+/// The landing burn's velocity weight in the whole descent (the landing-burn study's
+/// is 1e-2): at 1e-2 the attitude's demands drove the throttle (the gimbal's moment is
+/// the thrust's), the stage braked below its schedule in the last seconds, stopped above
+/// the pad on the throttle's 57 % floor and climbed away. Of the 200-descent campaign
+/// (`campaign::descent_campaign`), 57 unaimed descents touched down faster than the
+/// 3 m/s limit at 1e-2 and 3 at 1e-1; aimed ([`Aiming::Predicted`]), 35 and 1.
+pub const LANDING_VELOCITY_WEIGHT: f64 = 1.0e-1;
 
 /// The phases' names, in order.
 pub const PHASES: [&str; 5] = ["flip", "coast", "entry burn", "descent", "landing"];
@@ -120,6 +132,29 @@ pub struct MissionTuning {
     pub guidance_time: f64,
     /// The largest lean from the air's velocity the descent asks for (rad).
     pub max_lean: f64,
+    /// How the entry burn aims at the pad.
+    #[cfg_attr(feature = "studies", serde(default))]
+    pub aiming: Aiming,
+}
+
+/// How the entry burn aims at the pad.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "studies", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "studies", serde(rename_all = "kebab-case"))]
+pub enum Aiming {
+    /// Predictor-corrector cut-off: every control period a point-mass prediction of the
+    /// rest of the descent (`rocket/predictor.rs`: the fall through the model's air, then
+    /// the landing burn under its own guidance law) says where the stage would come to
+    /// rest were the burn cut off now. The burn adds to v_T the velocity across the track
+    /// that brings that point across onto the pad (`steering::CROSS_GAIN` times over),
+    /// and ends once the point has come back to the pad along the track, at 0.75-1.25
+    /// times the re-entry speed ([`CUT_OFF_SLOWEST`], [`CUT_OFF_FASTEST`]).
+    #[default]
+    Predicted,
+    /// No aim: v_T along the velocity's heading at the mission's angle, the burn ended at
+    /// the re-entry speed. The pad is where this calm flight comes down
+    /// ([`NOMINAL_DOWNRANGE`]), so that its calm miss is small by construction.
+    StopPoint,
 }
 
 impl Default for MissionTuning {
@@ -133,19 +168,21 @@ impl Default for MissionTuning {
             roll_weight: 1.0e-8,
             guidance_time: 20.0,
             max_lean: 20f64.to_radians(),
+            aiming: Aiming::Predicted,
         }
     }
 }
 
 impl Mission {
     /// The thesis's flight: 100 km, 10,000 km/h level towards north, pitched 45°; the
-    /// entry burn from 50 km to 800 m/s, steered towards 60° below the horizon (the
+    /// entry burn from 50 km to about 800 m/s, steered towards 60° below the horizon and
+    /// cut off on its prediction ([`Aiming::Predicted`]; the
     /// thesis's descent starts at 1,200 m/s, which leaves the stage too much drift at
     /// ignition: see `docs/models/rocket.md`; a Falcon 9's entry burn brakes from about
     /// 1.4 km/s to 0.75 km/s between 62 and 36 km, webcast telemetry); 40 t of
-    /// propellant; the pad near where the calm flight comes down,
+    /// propellant; the pad where the unaimed calm flight comes down,
     /// [`NOMINAL_DOWNRANGE`]; the landing burn guided by the time-to-go law, leaning up
-    /// to 25°.
+    /// to 25°, its velocity weighted [`LANDING_VELOCITY_WEIGHT`].
     pub fn nominal() -> Mission {
         Mission {
             altitude: 100.0e3,
@@ -164,6 +201,7 @@ impl Mission {
             landing: LandingTuning {
                 law: GuidanceLaw::TimeToGo,
                 max_tilt: 25f64.to_radians(),
+                velocity: LANDING_VELOCITY_WEIGHT,
                 ..LandingTuning::default()
             },
         }
@@ -443,6 +481,9 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
     let tuning = mission.tuning.clone();
     let landing_tuning = mission.landing.clone();
     let (entry_speed, entry_angle) = (mission.entry_speed, mission.entry_angle);
+    // The entry burn's predictions fly the descent's model (its fins, its landing
+    // schedule).
+    let descent = phase_params(mission, 3);
     let mut flop = Supervised::new(schedule, move |t, x: &SVector<f64, N>, s| {
         // Enter the phase this (t, x) is in first, so that its targets are set on its own
         // parameters before its first step (entering resets them to the phase's).
@@ -450,13 +491,25 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         let k = s.current();
         let c = s.controller_mut();
         let p = *c.params();
+        // The entry burn's aim this period, if it flies one.
+        let mut entry = None;
         let q = match k {
             0 => return Ok(()),
             1 => against_the_air(x, &p, (0.0, 0.0), 0.0, 0.0),
             // The thrust along the velocity still to be gained, v_T − v.
             2 => {
                 let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
-                let target = entry_velocity(x, entry_speed, entry_angle);
+                let target = match tuning.aiming {
+                    Aiming::StopPoint => entry_velocity(x, entry_speed, entry_angle),
+                    Aiming::Predicted => {
+                        entry =
+                            aim_entry_burn(&descent, &landing_tuning, x, entry_speed, entry_angle);
+                        entry.map_or_else(
+                            || entry_velocity(x, entry_speed, entry_angle),
+                            |aim| aim.target,
+                        )
+                    }
+                };
                 match unit([target[0] - vn, target[1] - ve, target[2] - vd]) {
                     Some(nose) => pointing(x, nose),
                     None => [x[3], x[4], x[5], x[6]],
@@ -481,7 +534,27 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         c.update_params(|p| {
             (p.qt0, p.qt1, p.qt2, p.qt3) = (q[0], q[1], q[2], q[3]);
             if k == 2 {
-                let v = entry_velocity(x, entry_speed, entry_angle);
+                let v = match entry {
+                    // The burn ends when the speed is down to |v_T| (`braked`): on the cut,
+                    // |v_T| is set just over the speed; until then at the slowest.
+                    Some(aim) => {
+                        let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
+                        let size = if aim.cut {
+                            speed + 1.0
+                        } else {
+                            CUT_OFF_SLOWEST * entry_speed
+                        };
+                        let n = aim
+                            .target
+                            .iter()
+                            .map(|c| c * c)
+                            .sum::<f64>()
+                            .sqrt()
+                            .max(1e-9);
+                        aim.target.map(|c| c * size / n)
+                    }
+                    None => entry_velocity(x, entry_speed, entry_angle),
+                };
                 (p.vt_n, p.vt_e, p.vt_d) = (v[0], v[1], v[2]);
             }
             if k == 4 {

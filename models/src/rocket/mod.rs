@@ -16,6 +16,7 @@ pub mod campaign;
 pub mod flight;
 pub mod landing;
 pub mod mission;
+mod predictor;
 mod steering;
 
 pub use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};

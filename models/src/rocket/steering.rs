@@ -4,7 +4,8 @@
 
 use flop_runtime::{Plant, SVector};
 
-use super::landing::hamilton;
+use super::landing::{hamilton, LandingTuning};
+use super::predictor::rest_point;
 use super::N;
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
@@ -136,4 +137,76 @@ pub(super) fn entry_velocity(x: &SVector<f64, N>, speed: f64, angle: f64) -> [f6
     };
     let (s, c) = angle.sin_cos();
     [speed * c * hn, speed * c * he, speed * s]
+}
+
+/// The entry burn cuts off once the stage would come to rest at or short of the pad
+/// no faster than this many times the re-entry speed ...
+pub const CUT_OFF_FASTEST: f64 = 1.25;
+/// ... and at this many times it whatever the prediction says.
+pub const CUT_OFF_SLOWEST: f64 = 0.75;
+
+/// How many times over the entry burn asks for the velocity across the track that the
+/// predicted miss across needs: FLOP holds the thrust within a few mrad of its target,
+/// and the correction is a few mrad of it. Measured on a 50 km/h crosswind (miss 504 m
+/// asked once, 362 m three times, 221 m ten times, 313 m thirty times, overshooting) and
+/// on 100 descents of the campaign (median miss 266, 230, 192, 192 m).
+pub const CROSS_GAIN: f64 = 10.0;
+
+/// The entry burn's aim, predictor-corrector: where the stage would come to rest were
+/// the burn cut off now, and what the burn does about it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct EntryAim {
+    /// The target velocity v_T to steer the thrust along v_T − v by: the re-entry
+    /// velocity along the heading of flight plus the velocity across it that brings
+    /// the rest point across the track onto the pad.
+    pub target: [f64; 3],
+    /// Cut off now: the rest point has come back to the pad along the track (the burn
+    /// brakes the range), the speed no more than [`CUT_OFF_FASTEST`] times the re-entry
+    /// speed, or the speed is down to [`CUT_OFF_SLOWEST`] times it.
+    pub cut: bool,
+}
+
+/// The entry burn's aim at `x` on the descent's model `p` and the landing burn's
+/// `landing` guidance, the burn steered towards `speed` at `angle` below the horizon
+/// (see [`EntryAim`]). The velocity across the track still to be gained is the miss
+/// across over the rest point's shift per m/s across (a second prediction with 1 m/s
+/// added across), asked [`CROSS_GAIN`] times over. `None` when a prediction fails, the
+/// stage does not fly horizontally or the velocity cannot move the rest point.
+pub(super) fn aim_entry_burn(
+    p: &RocketParams,
+    landing: &LandingTuning,
+    x: &SVector<f64, N>,
+    speed: f64,
+    angle: f64,
+) -> Option<EntryAim> {
+    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let h = vn.hypot(ve);
+    if h < 1.0 {
+        return None;
+    }
+    let along = [vn / h, ve / h];
+    let across = [-along[1], along[0]];
+    let rest = rest_point(p, landing, x)?;
+    let mut shifted = *x;
+    let (u, v, w) = rigid_body::to_body(x[3], x[4], x[5], x[6], vn + across[0], ve + across[1], vd);
+    (shifted[7], shifted[8], shifted[9]) = (u, v, w);
+    let moved = rest_point(p, landing, &shifted)?;
+    let shift = (moved[0] - rest[0]) * across[0] + (moved[1] - rest[1]) * across[1];
+    if !(shift > 1e-3) {
+        return None;
+    }
+    let miss_across = rest[0] * across[0] + rest[1] * across[1];
+    let miss_along = rest[0] * along[0] + rest[1] * along[1];
+    let gain = -CROSS_GAIN * miss_across / shift;
+    let nominal = entry_velocity(x, speed, angle);
+    let now = (h * h + vd * vd).sqrt();
+    Some(EntryAim {
+        target: [
+            nominal[0] + gain * across[0],
+            nominal[1] + gain * across[1],
+            nominal[2],
+        ],
+        cut: (miss_along <= 0.0 && now <= CUT_OFF_FASTEST * speed)
+            || now <= CUT_OFF_SLOWEST * speed,
+    })
 }
