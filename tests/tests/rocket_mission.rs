@@ -32,10 +32,11 @@ fn pitch(x: &SVector<f64, N>) -> f64 {
 
 /// The nominal flight (calm): the phases enter in order, each when its condition holds
 /// (measured: the flip ends at 28.05 s within 2° of 180° and 0.5°/s; the entry burn
-/// lights at 50 km and 2,938 m/s; the descent begins at 19.3 km and 796 m/s; the landing
-/// burn lights at 2.4 km and 295 m/s), and the stage lands within the limits (measured
-/// 1.56 m/s down, 0.01 m/s across, 0.00° of tilt, 17.4 m from the pad, 35.96 t of
-/// propellant used), its quaternion within 1e-10 of the unit sphere all the way.
+/// lights at 50 km and 2,938 m/s and is cut off on its prediction at 804 m/s; the
+/// descent begins at 19.4 km; the landing burn lights at 2.4 km and 296 m/s), and the
+/// stage lands within the limits (measured 1.29 m/s down, 0.01 m/s across, 0.00° of
+/// tilt, 1.6 m from the pad, 35.90 t of propellant used), its quaternion within 1e-10
+/// of the unit sphere all the way.
 #[test]
 fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
     let mission = Mission::nominal();
@@ -78,7 +79,7 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
 
     let touchdown = result.touchdown.expect("touches down");
     assert!(touchdown.within(&LIMITS), "{touchdown:?}");
-    assert!((touchdown.miss - 1.6).abs() < 2.0, "{}", touchdown.miss);
+    assert!((touchdown.miss - 1.6).abs() < 1.0, "{}", touchdown.miss);
     assert!((touchdown.fuel_used - 36.0e3).abs() < 0.2e3);
     let worst =
         t.x.iter()
@@ -128,10 +129,10 @@ fn a_50_km_per_h_wind_lands_the_stage_softly_off_the_pad() {
 /// default) ends where the predicted rest point comes back to the pad, not at the
 /// re-entry speed. With the pad 5 km short of where the unaimed calm flight comes down,
 /// the unaimed stage is lost (65 m/s down); the aimed one brakes to its slowest cut-off
-/// (600 m/s) and touches down at 2.8 m/s down, 4.0 m/s across, 1.55 km short. With the
-/// pad 5 km further on it cuts off at its fastest (1,000 m/s) and lands softly 2.85 km
-/// short (the unaimed 4.47 km); from 1 km short to 1 km further on it lands within the
-/// limits (9-34 m off).
+/// (600 m/s) and touches down at 2.8 m/s down, 4.0 m/s across, 1.55 km past the pad.
+/// With the pad 5 km further on it cuts off at its fastest (1,000 m/s) and lands softly
+/// 2.85 km short of it (the unaimed 4.47 km); from 1 km short to 1 km further on it lands
+/// within the limits (9-34 m off).
 #[test]
 fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
     let cut_speed = |result: &MissionResult| {
@@ -181,7 +182,91 @@ fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
         moved.downrange += shift;
         let touchdown = fly(&moved).unwrap().touchdown.expect("touches down");
         assert!(touchdown.within(&LIMITS), "{shift}: {touchdown:?}");
+        assert!(touchdown.miss < 35.0, "{shift}: {}", touchdown.miss);
     }
+}
+
+/// A phase whose end already holds when it is entered is passed through in the same
+/// control period, and still reported as entered: with the entry burn at 99 km, the
+/// coast ends as soon as the flip does.
+#[test]
+fn a_phase_passed_through_is_reported_entered() {
+    let mission = Mission {
+        entry_altitude: 99.0e3,
+        horizon: 60.0,
+        ..Mission::nominal()
+    };
+    let result = fly(&mission).unwrap();
+    assert_eq!(result.entered[1], result.entered[2]);
+    assert!(result.entered[1].is_some());
+    assert!(!result.trajectory.phase.contains(&1));
+}
+
+/// Bad missions are refused by name, never flown into a NaN.
+#[test]
+fn bad_missions_are_refused() {
+    let bad = [
+        Mission {
+            altitude: f64::NAN,
+            ..Mission::nominal()
+        },
+        Mission {
+            altitude: 1.0e6,
+            ..Mission::nominal()
+        },
+        Mission {
+            entry_altitude: 10.0e3,
+            ..Mission::nominal()
+        },
+        Mission {
+            horizon: 1.0e9,
+            ..Mission::nominal()
+        },
+        Mission {
+            fuel: -1.0,
+            ..Mission::nominal()
+        },
+        Mission {
+            entry_speed: 5.0,
+            ..Mission::nominal()
+        },
+        Mission {
+            wind: (50.0, 0.0),
+            ..Mission::nominal()
+        },
+    ];
+    for mission in bad {
+        let refused = fly(&mission).unwrap_err();
+        assert!(!refused.to_string().is_empty());
+    }
+    let mut tuned = Mission::nominal();
+    tuned.tuning.dtau = 0.0;
+    assert!(fly(&tuned).is_err());
+    // A landing tilt of a right angle would turn the tilt's bound, (g + a_ref) tan θ,
+    // negative.
+    let mut tilted = Mission::nominal();
+    tilted.landing.max_tilt = std::f64::consts::FRAC_PI_2;
+    let refused = fly(&tilted).unwrap_err().to_string();
+    assert!(refused.contains("under 60°"), "{refused}");
+}
+
+/// A 0.2 m/s crosswind rolls the stage a little at the flip. At the pitch's torque weight
+/// the roll loop switched between the jets' limits every control period (the roll
+/// inertia is 35 times less), and its 1°/s kept the flip from ever ending; with its own
+/// weight the roll settles and the flip ends as calm (28.05 s).
+#[test]
+fn a_crosswind_does_not_keep_the_flip_from_ending() {
+    let mission = Mission {
+        wind: (0.0, 0.2),
+        horizon: 60.0,
+        ..Mission::nominal()
+    };
+    let result = fly(&mission).unwrap();
+    let flipped = result.entered[1].expect("the flip ends");
+    assert!((flipped - 28.05).abs() < 1.0, "{flipped}");
+    let t = &result.trajectory;
+    let worst_roll = t.x.iter().map(|x| x[10].abs()).fold(0.0, f64::max);
+    assert!(worst_roll < 1e-3, "{worst_roll}");
 }
 
 /// The first 24 runs' counts, measured.
@@ -189,9 +274,15 @@ const LANDED_UNAIMED: usize = 0;
 const SOFT_UNAIMED: usize = 22;
 const LANDED_AIMED: usize = 0;
 const SOFT_AIMED: usize = 24;
-/// The aimed campaign's worst miss (m), measured: 496 (the unaimed's 2,236).
+/// The aimed campaign's worst miss (m), measured: 469 (the unaimed's 2,236).
 const WORST_MISS_AIMED: f64 = 500.0;
 
+/// A seeded campaign of whole descents (`rocket::campaign::descent_campaign`: a wind of
+/// 0-50 km/h from any direction at every height, the dry mass ±5 %, the drag ±20 %, the
+/// thrust ±3 %), the entry burn unaimed and aimed. Of 200 (`cargo run --release -p models
+/// --example rocket_mission`): unaimed, none on the pad, 196 soft off it, 4 not soft (57
+/// too fast with the landing's velocity weight at 1e-2); aimed, 8 on the pad (4 %), 191
+/// soft off it (median miss 203 m), 1 not soft.
 #[test]
 fn a_campaign_of_24_descents() {
     let c = descent_campaign(0, 24, Aiming::StopPoint);

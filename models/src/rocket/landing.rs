@@ -187,7 +187,8 @@ impl Landing {
 
     /// Checks the settings: finite, an altitude of 20 m-30 km, a descent speed of 0-1.5
     /// km/s, a tilt under 30°, propellant of 0-30 t, a wind under 40 m/s, a horizon of
-    /// 0-600 s, the tuning's weights ≥ 0 and its Δτ, deceleration and speed > 0.
+    /// 0-600 s, the tuning's weights ≥ 0 and its Δτ, deceleration and speed > 0, its
+    /// largest tilt under 60°.
     pub fn check(&self) -> Result<(), LandingError> {
         let bad = |what: String| Err(LandingError::Bad(what));
         let all = [
@@ -264,6 +265,12 @@ impl Landing {
             return bad(format!(
                 "the tuning's weights must be finite and ≥ 0, its deceleration, touchdown \
                  speed, Δτ, input weights, guidance time, tilt and approach speed finite and > 0: {t:?}"
+            ));
+        }
+        if t.max_tilt >= 60f64.to_radians() {
+            return bad(format!(
+                "the largest tilt must be under 60°, got {} rad",
+                t.max_tilt
             ));
         }
         Ok(())
@@ -386,7 +393,8 @@ pub fn landing_acceleration(
     let fade = (base / tuning.upright_below).clamp(0.0, 1.0);
     // The thrust's vertical part carries the weight and the schedule's deceleration,
     // g + a_ref; a lean of θ gives (g + a_ref) tan θ across.
-    let most = (g + tuning.deceleration) * (tuning.max_tilt * fade).tan();
+    // Below a right angle whatever the tuning (`Landing::check` refuses 60° or more).
+    let most = (g + tuning.deceleration) * (tuning.max_tilt * fade).min(1.5).tan();
     if wanted > most {
         let cap = most / wanted;
         (an * cap, ae * cap)

@@ -534,26 +534,29 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         c.update_params(|p| {
             (p.qt0, p.qt1, p.qt2, p.qt3) = (q[0], q[1], q[2], q[3]);
             if k == 2 {
-                let v = match entry {
-                    // The burn ends when the speed is down to |v_T| (`braked`): on the cut,
-                    // |v_T| is set just over the speed; until then at the slowest.
-                    Some(aim) => {
-                        let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
-                        let size = if aim.cut {
+                // The burn ends when the speed is down to |v_T| (`braked`, read at the
+                // next period's start). Aimed, the supervisor sets |v_T| just over the
+                // speed on the cut (the speed only falls in the burn, so the cut holds),
+                // and until then at the slowest cut-off, also when a prediction fails.
+                // Its direction is the steering's v_T's; the steering's own |v_T| is
+                // the re-entry speed, so near the burn's end v − v_T differs in the two
+                // (the velocity's weight, 1e-4, mainly holds the throttle at 1).
+                let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
+                let v = match (tuning.aiming, entry) {
+                    (Aiming::StopPoint, _) => entry_velocity(x, entry_speed, entry_angle),
+                    (Aiming::Predicted, aim) => {
+                        let (target, cut) = aim.map_or_else(
+                            || (entry_velocity(x, entry_speed, entry_angle), false),
+                            |a| (a.target, a.cut),
+                        );
+                        let size = if cut {
                             speed + 1.0
                         } else {
                             CUT_OFF_SLOWEST * entry_speed
                         };
-                        let n = aim
-                            .target
-                            .iter()
-                            .map(|c| c * c)
-                            .sum::<f64>()
-                            .sqrt()
-                            .max(1e-9);
-                        aim.target.map(|c| c * size / n)
+                        let n = target.iter().map(|c| c * c).sum::<f64>().sqrt().max(1e-9);
+                        target.map(|c| c * size / n)
                     }
-                    None => entry_velocity(x, entry_speed, entry_angle),
                 };
                 (p.vt_n, p.vt_e, p.vt_d) = (v[0], v[1], v[2]);
             }

@@ -6,11 +6,14 @@
 //! controller's model of the air (its wind, the standard atmosphere, the drag area of
 //! the base and the deployed grid fins, as [`super::steering::ignition_speed`] counts
 //! it), under gravity falling as (R/(R+h))². The fall ends where the landing burn must
-//! light (the mission's ignition switch, the stage taken upright); the landing burn,
-//! braking the drift evenly over its T_b = v / a_ref, carries the stage v_h T_b / 2
-//! further, as the descent's guidance counts it (`steering::descent_guidance`). The
-//! attitude's dynamics, the lift of a lean and the cross-flow are left out: the
-//! prediction is repeated every control period from the state reached.
+//! light (the mission's ignition switch, the stage taken upright; the crossing found to
+//! 1/64 of a step); the landing burn then brakes the fall at a_ref along its schedule
+//! while the drift and the offset follow the landing guidance's own law
+//! ([`landing_acceleration`], the tilt taken as asked). Taking the burn as braking the
+//! drift evenly, a carry of v_h T_b / 2, left the calm flight 260 m short: the law
+//! brakes the drift sooner. The attitude's dynamics, the lift of a lean and the
+//! cross-flow are left out: the prediction is repeated every control period from the
+//! state reached.
 //!
 //! Written here rather than taken from a crate: it is a few lines of explicit midpoint
 //! integration of a point mass, and it must not allocate.
@@ -128,12 +131,31 @@ pub(super) fn rest_point(
     let area = 0.25 * std::f64::consts::PI * p.diameter * p.diameter;
     let drag_area = p.c_axial_base * area + 4.0 * p.fins * p.fin_area * p.fin_axial;
     let mut t = 0.0;
+    let bad = |s: &Mass| !s.r.iter().chain(&s.v).all(|c| c.is_finite()) || -s.r[2] < 0.0;
     while !must_light(p, &s) {
-        s = step(p, drag_area, &s, FALL_STEP);
+        let next = step(p, drag_area, &s, FALL_STEP);
         t += FALL_STEP;
-        if t > LONGEST || !s.r.iter().chain(&s.v).all(|c| c.is_finite()) || -s.r[2] < 0.0 {
+        if t > LONGEST || bad(&next) {
             return None;
         }
+        if must_light(p, &next) {
+            // The crossing within the step, by bisection: a step of 0.5 s at 300 m/s is
+            // 150 m of fall, which the rest point would otherwise jump by.
+            let mut dt = FALL_STEP;
+            for _ in 0..6 {
+                dt *= 0.5;
+                let half = step(p, drag_area, &s, dt);
+                if !must_light(p, &half) {
+                    s = half;
+                }
+            }
+            s = step(p, drag_area, &s, dt);
+            if bad(&s) {
+                return None;
+            }
+            break;
+        }
+        s = next;
     }
     let point = landing_burn(p, landing, &s);
     point.iter().all(|c| c.is_finite()).then_some(point)
@@ -219,5 +241,35 @@ mod tests {
         assert_eq!(rest_point(&p, &landing, &x), None);
         let fast = falling((0.0, 0.0), 15e3, [f64::INFINITY, 0.0, 300.0]);
         assert_eq!(rest_point(&p, &landing, &fast), None);
+        // Thrown up at 6 km/s, the stage is not back within 900 s.
+        let up = falling((0.0, 0.0), 15e3, [0.0, 0.0, -6000.0]);
+        assert_eq!(rest_point(&p, &landing, &up), None);
+    }
+
+    #[test]
+    fn the_ignition_is_found_within_the_step() {
+        // Ten starts a tenth of a step apart along one fall come to rest together: the
+        // ignition is found within the step, not at its end (which would move the rest
+        // point by up to 0.5 s of drift, 75 m, between two of them).
+        let (p, landing) = model((0.0, 0.0));
+        let area = 0.25 * std::f64::consts::PI * p.diameter * p.diameter;
+        let drag_area = p.c_axial_base * area + 4.0 * p.fins * p.fin_area * p.fin_axial;
+        let x = falling((-3e3, 0.0), 15e3, [150.0, 0.0, 300.0]);
+        let mut s = Mass {
+            r: [x[0], x[1], x[2]],
+            v: [150.0, 0.0, 300.0],
+            fuel: x[13],
+        };
+        let mut rests = Vec::new();
+        for _ in 0..10 {
+            let start = falling((s.r[0], s.r[1]), -s.r[2], s.v);
+            rests.push(rest_point(&p, &landing, &start).expect("reaches the ignition"));
+            s = step(&p, drag_area, &s, 0.1 * FALL_STEP);
+        }
+        let spread = rests
+            .iter()
+            .map(|r| (r[0] - rests[0][0]).abs())
+            .fold(0.0, f64::max);
+        assert!(spread < 5.0, "{rests:?}");
     }
 }

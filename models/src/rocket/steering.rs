@@ -149,7 +149,9 @@ pub const CUT_OFF_SLOWEST: f64 = 0.75;
 /// predicted miss across needs: FLOP holds the thrust within a few mrad of its target,
 /// and the correction is a few mrad of it. Measured on a 50 km/h crosswind (miss 504 m
 /// asked once, 362 m three times, 221 m ten times, 313 m thirty times, overshooting) and
-/// on 100 descents of the campaign (median miss 266, 230, 192, 192 m).
+/// on 100 descents of the campaign (median miss 266, 230, 192, 192 m); measured with the
+/// tilt limit round-tripped through degrees, a round-off that moves these by a few
+/// metres (the release's crosswind miss is 215 m).
 pub const CROSS_GAIN: f64 = 10.0;
 
 /// The entry burn's aim, predictor-corrector: where the stage would come to rest were
@@ -170,7 +172,8 @@ pub(super) struct EntryAim {
 /// `landing` guidance, the burn steered towards `speed` at `angle` below the horizon
 /// (see [`EntryAim`]). The velocity across the track still to be gained is the miss
 /// across over the rest point's shift per m/s across (a second prediction with 1 m/s
-/// added across), asked [`CROSS_GAIN`] times over. `None` when a prediction fails, the
+/// added across), asked [`CROSS_GAIN`] times over and at most a quarter of `speed`.
+/// `None` when a prediction fails, the
 /// stage does not fly horizontally or the velocity cannot move the rest point.
 pub(super) fn aim_entry_burn(
     p: &RocketParams,
@@ -197,7 +200,10 @@ pub(super) fn aim_entry_burn(
     }
     let miss_across = rest[0] * across[0] + rest[1] * across[1];
     let miss_along = rest[0] * along[0] + rest[1] * along[1];
-    let gain = -CROSS_GAIN * miss_across / shift;
+    // At most a quarter of the re-entry speed across (14° off the track at it): a
+    // prediction whose rest point hardly moves across asks for no more.
+    let most = 0.25 * speed;
+    let gain = (-CROSS_GAIN * miss_across / shift).clamp(-most, most);
     let nominal = entry_velocity(x, speed, angle);
     let now = (h * h + vd * vd).sqrt();
     Some(EntryAim {
