@@ -58,6 +58,21 @@ fn main() -> Result<(), String> {
         );
     }
     report("calm", result.touchdown.as_ref());
+    // The thesis's re-entry speed, 1,200 m/s: the pad 3 km further on, so that the aimed
+    // burn cuts off near it.
+    for kmh in [0.0, 50.0, -50.0] {
+        let mut fast = nominal.clone();
+        fast.entry_speed = 1200.0;
+        fast.downrange += 3000.0;
+        fast.wind = (kmh / 3.6, 0.0);
+        let result = flown(&fast)?;
+        if let Some((altitude, speed)) = result.entry_state[3] {
+            models::say!(
+                "re-entry at 1,200 m/s, pad 3 km on, wind {kmh:+.0} km/h: cut off at {speed:.0} m/s at {altitude:.0} m"
+            );
+        }
+        report("  touchdown", result.touchdown.as_ref());
+    }
     for aiming in [Aiming::Predicted, Aiming::StopPoint] {
         let mut nominal = nominal.clone();
         nominal.tuning.aiming = aiming;

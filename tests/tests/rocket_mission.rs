@@ -186,6 +186,29 @@ fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
     }
 }
 
+/// The thesis's re-entry speed, 1,200 m/s, with the pad 3 km further on: the aimed burn
+/// is cut off near it (1,226 m/s at 21.5 km), and the stage lands softly, 123 m off.
+#[test]
+fn a_re_entry_at_the_thesis_1200_m_per_s_lands_softly() {
+    let mut fast = Mission::nominal();
+    fast.entry_speed = 1200.0;
+    fast.downrange += 3000.0;
+    let result = fly(&fast).unwrap();
+    let (_, x) = first_of(&result, 3);
+    let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
+    assert!((speed - 1226.0).abs() < 5.0, "{speed}");
+    let touchdown = result.touchdown.expect("touches down");
+    assert!(
+        touchdown.vertical_speed <= LIMITS.vertical_speed,
+        "{touchdown:?}"
+    );
+    assert!(
+        touchdown.horizontal_speed <= LIMITS.horizontal_speed,
+        "{touchdown:?}"
+    );
+    assert!((touchdown.miss - 123.3).abs() < 5.0, "{}", touchdown.miss);
+}
+
 /// A phase whose end already holds when it is entered is passed through in the same
 /// control period, and still reported as entered: with the entry burn at 99 km, the
 /// coast ends as soon as the flip does.
