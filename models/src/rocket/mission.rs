@@ -38,12 +38,13 @@ use super::landing::{
     Touchdown, Uncertainty, MIN_THROTTLE, STEP,
 };
 use super::steering::{
-    against_the_air, aim_entry_burn, descent_guidance, entry_velocity, ignition_speed, pointing,
-    unit,
+    against_the_air, aim_entry_burn, descent_guidance, entry_velocity, pointing, unit,
 };
 use super::{pitched, M, N};
 
-pub use super::steering::{CUT_OFF_FASTEST, CUT_OFF_SLOWEST, IGNITION_CEILING};
+use super::ignition::must_light;
+pub use super::ignition::IGNITION_CEILING;
+pub use super::steering::{CUT_OFF_FASTEST, CUT_OFF_SLOWEST};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
 /// How far short of the pad the nominal flight starts (m): where its calm flight comes
@@ -374,19 +375,10 @@ fn braked(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
     speed <= p.vt_n.hypot(p.vt_e).hypot(p.vt_d)
 }
 
-/// The engine must light: the stage falls at least at the landing schedule's speed
-/// √(v_touch² + 2 a_ref h) at the base's height h, below the height where that speed
-/// is [`IGNITION_CEILING`] times the stage's terminal speed at sea level (engines first,
-/// drag equal to weight). Above it the air still brakes a fast stage towards its
-/// terminal speed, which the schedule, a constant deceleration from the engine alone,
-/// does not count on: a stage falling at 800 m/s at 22 km met the schedule there and
-/// lit with more speed than one engine and its propellant could take off.
+/// The engine must light ([`super::ignition`]'s condition, at the base's height).
 fn ignition(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
-    let floor = p.vt_d * p.vt_d;
-    let ceiling = (ignition_speed(p, x[13]).powi(2) - floor) / (2.0 * p.a_ref.max(1e-9));
-    let height = landing::base_height(p, x).max(0.0);
     let speed2 = x[7] * x[7] + x[8] * x[8] + x[9] * x[9];
-    height <= ceiling && speed2 >= floor + 2.0 * p.a_ref * height
+    must_light(p, landing::base_height(p, x), speed2, x[13])
 }
 
 /// What a mission measured: when each phase began, the state then, each phase's peak

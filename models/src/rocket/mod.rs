@@ -14,6 +14,7 @@
 pub mod baseline;
 pub mod campaign;
 pub mod flight;
+mod ignition;
 pub mod landing;
 pub mod mission;
 mod predictor;

@@ -4,7 +4,7 @@
 //!
 //! The stage is a point mass falling engines first, its engines off, through the
 //! controller's model of the air (its wind, the standard atmosphere, the drag area of
-//! the base and the deployed grid fins, as [`super::steering::ignition_speed`] counts
+//! the base and the deployed grid fins, as `ignition::ignition_speed` counts
 //! it), under gravity falling as (R/(R+h))². The fall ends where the landing burn must
 //! light (the mission's ignition switch, the stage taken upright; the crossing found to
 //! 1/64 of a step); the landing burn then brakes the fall at a_ref along its schedule
@@ -18,8 +18,8 @@
 //! Written here rather than taken from a crate: it is a few lines of explicit midpoint
 //! integration of a point mass, and it must not allocate.
 
+use super::ignition;
 use super::landing::{base_height, landing_acceleration, LandingTuning};
-use super::steering::ignition_speed;
 use super::N;
 use crate::rigid_bodies::{rigid_body, RocketParams};
 use flop_runtime::SVector;
@@ -81,16 +81,11 @@ fn upright_base(p: &RocketParams, s: &Mass) -> f64 {
     base_height(p, &x)
 }
 
-/// Whether the landing burn must light at `s` (the mission's ignition switch, the stage
-/// upright): the fall at least at the schedule's speed √(v_touch² + 2 a_ref h), below the
-/// height where that speed is the ignition ceiling.
+/// Whether the landing burn must light at `s` (the mission's ignition switch,
+/// [`ignition::must_light`], the stage upright).
 fn must_light(p: &RocketParams, s: &Mass) -> bool {
-    let floor = p.vt_d * p.vt_d;
-    let a_ref = p.a_ref.max(1e-9);
-    let ceiling = (ignition_speed(p, s.fuel).powi(2) - floor) / (2.0 * a_ref);
-    let height = upright_base(p, s).max(0.0);
     let speed2 = s.v[0] * s.v[0] + s.v[1] * s.v[1] + s.v[2] * s.v[2];
-    height <= ceiling && speed2 >= floor + 2.0 * a_ref * height
+    ignition::must_light(p, upright_base(p, s), speed2, s.fuel)
 }
 
 /// Where the landing burn lit at `s` brings the stage to rest (north, east): the fall

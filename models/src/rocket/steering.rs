@@ -4,26 +4,11 @@
 
 use flop_runtime::{Plant, SVector};
 
+use super::ignition::ignition_speed;
 use super::landing::{hamilton, LandingTuning};
 use super::predictor::rest_point;
 use super::N;
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
-
-/// The landing burn lights no higher than where the schedule's speed is this many
-/// times the terminal speed at sea level ([`super::mission`]'s ignition switch): 1.26,
-/// with the fins' drag in the terminal speed (2.4 km); 1.5 lit at 3.9 km and ran the
-/// tanks dry.
-pub const IGNITION_CEILING: f64 = 1.26;
-
-/// The speed at which the landing burn lights at its highest ([`super::mission`]'s
-/// ignition switch), with propellant `fuel`: [`IGNITION_CEILING`] times the terminal
-/// speed at sea level, engines first, with the grid fins' drag if they are deployed.
-pub(super) fn ignition_speed(p: &RocketParams, fuel: f64) -> f64 {
-    let area = 0.25 * std::f64::consts::PI * p.diameter * p.diameter;
-    let drag_area = p.c_axial_base * area + 4.0 * p.fins * p.fin_area * p.fin_axial;
-    let (rho0, _) = rigid_body::atmosphere(0.0);
-    IGNITION_CEILING * (2.0 * (p.m_dry + fuel) * p.g0 / (rho0 * drag_area)).sqrt()
-}
 
 /// The descent's guidance: the horizontal acceleration (north, east) the lean must add
 /// to steer the point where the landing burn would bring the stage to rest onto the
