@@ -4,8 +4,9 @@
 use crate::rigid_bodies::{rigid_body, RocketParams};
 
 /// The landing burn lights no higher than where the schedule's speed is this many
-/// times the terminal speed at sea level (the mission's ignition switch): 1.26, with the fins' drag in
-/// the terminal speed (2.4 km); 1.5 lit at 3.9 km and ran the tanks dry.
+/// times the terminal speed at sea level (the mission's ignition switch): 1.26, with
+/// the fins' drag in the terminal speed (2.4 km); 1.5 lit at 3.9 km and ran the tanks
+/// dry.
 pub const IGNITION_CEILING: f64 = 1.26;
 
 /// The speed at which the landing burn lights at its highest, with propellant `fuel`:
