@@ -70,7 +70,7 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
         "{speed}"
     );
     assert!((speed - 803.9).abs() < 5.0, "{speed}");
-    assert!((-x[2] - 19.3e3).abs() < 0.5e3, "{}", -x[2]);
+    assert!((-x[2] - 19.36e3).abs() < 0.1e3, "{}", -x[2]);
 
     // The landing burn lights low, near the terminal speed, below the ceiling.
     let (_, x) = first_of(&result, 4);
@@ -197,7 +197,9 @@ fn a_re_entry_at_the_thesis_1200_m_per_s_lands_softly() {
     let (_, x) = first_of(&result, 3);
     let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
     assert!((speed - 1226.0).abs() < 5.0, "{speed}");
+    assert!((-x[2] - 21.47e3).abs() < 0.1e3, "{}", -x[2]);
     let touchdown = result.touchdown.expect("touches down");
+    assert!(touchdown.tilt <= LIMITS.tilt, "{touchdown:?}");
     assert!(
         touchdown.vertical_speed <= LIMITS.vertical_speed,
         "{touchdown:?}"

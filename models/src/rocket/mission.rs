@@ -177,10 +177,11 @@ impl Default for MissionTuning {
 impl Mission {
     /// The thesis's flight: 100 km, 10,000 km/h level towards north, pitched 45°; the
     /// entry burn from 50 km to about 800 m/s, steered towards 60° below the horizon and
-    /// cut off on its prediction ([`Aiming::Predicted`]; the
-    /// thesis's descent starts at 1,200 m/s, which leaves the stage too much drift at
-    /// ignition: see `docs/models/rocket.md`; a Falcon 9's entry burn brakes from about
-    /// 1.4 km/s to 0.75 km/s between 62 and 36 km, webcast telemetry); 40 t of
+    /// cut off on its prediction ([`Aiming::Predicted`]; the thesis's descent starts at
+    /// 1,200 m/s, from which the stage lands softly but, with the pad 3 km further on,
+    /// 123 m off (`docs/models/rocket.md`); 800 m/s is kept as a Falcon 9's entry burn
+    /// brakes from about 1.4 km/s to 0.75 km/s between 62 and 36 km, webcast telemetry,
+    /// and the pad's placement is this flight's); 40 t of
     /// propellant; the pad where the unaimed calm flight comes down,
     /// [`NOMINAL_DOWNRANGE`]; the landing burn guided by the time-to-go law, leaning up
     /// to 25°, its velocity weighted [`LANDING_VELOCITY_WEIGHT`].

@@ -136,7 +136,7 @@ pub const CUT_OFF_SLOWEST: f64 = 0.75;
 /// asked once, 362 m three times, 221 m ten times, 313 m thirty times, overshooting) and
 /// on 100 descents of the campaign (median miss 266, 230, 192, 192 m); measured with the
 /// tilt limit round-tripped through degrees, a round-off that moves these by a few
-/// metres (the release's crosswind miss is 215 m).
+/// metres (the release's crosswind miss is 225 m).
 pub const CROSS_GAIN: f64 = 10.0;
 
 /// The entry burn's aim, predictor-corrector: where the stage would come to rest were
@@ -185,7 +185,7 @@ pub(super) fn aim_entry_burn(
     }
     let miss_across = rest[0] * across[0] + rest[1] * across[1];
     let miss_along = rest[0] * along[0] + rest[1] * along[1];
-    // At most a quarter of the re-entry speed across (14° off the track at it): a
+    // At most a quarter of the re-entry speed across (14° off the nominal v_T): a
     // prediction whose rest point hardly moves across asks for no more.
     let most = 0.25 * speed;
     let gain = (-CROSS_GAIN * miss_across / shift).clamp(-most, most);
