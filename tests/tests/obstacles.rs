@@ -347,8 +347,8 @@ fn through_the_sensors_and_the_estimator_the_scenarios_hold() {
 
 /// Settings the plant's parameters do not check are refused with what is wrong: a start
 /// speed of NaN or 0, a lane of no width, a bend too tight for two lanes, an infinite
-/// speed of the other car; and a parameter the plant refuses (a NaN curvature) names
-/// itself.
+/// speed of the other car, a cruise or a yield tuned out of range; and a parameter the
+/// plant refuses (a NaN curvature) names itself.
 #[test]
 fn bad_scenarios_are_refused_with_what_is_wrong() {
     let refused = |change: &dyn Fn(&mut Scenario), expected: &str| {
@@ -364,4 +364,13 @@ fn bad_scenarios_are_refused_with_what_is_wrong() {
     refused(&|s| s.other_speed = f64::INFINITY, "other vehicle's speed");
     refused(&|s| s.road.curvature = f64::NAN, "road_kappa");
     refused(&|s| s.horizon = 1e9, "samples");
+    refused(&|s| s.tuning.cruise_speed = f64::NAN, "cruise speed");
+    refused(&|s| s.tuning.w_cruise = -1.0, "cruise's weight");
+    refused(&|s| s.tuning.yield_margin = -1.0, "yield margin");
+    refused(&|s| s.tuning.w_yield = f64::NAN, "yield's speed weight");
+    refused(&|s| s.tuning.yield_floor = 0.0, "lowest yield speed");
+    refused(
+        &|s| s.tuning.yield_floor = s.tuning.cruise_speed,
+        "lowest yield speed",
+    );
 }

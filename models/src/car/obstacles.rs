@@ -227,11 +227,22 @@ impl Scenario {
                 self.start_speed
             ));
         }
-        if !(self.road.lane_width > 0.0 && self.road.lane_width.is_finite()) {
-            return bad(format!(
-                "the lane width must be finite and > 0 m, got {}",
-                self.road.lane_width
-            ));
+        let t = &self.tuning;
+        // (what, its value, its unit, whether it must be > 0 rather than >= 0)
+        let finite = [
+            ("the lane width", self.road.lane_width, " m", true),
+            ("the cruise speed", t.cruise_speed, " m/s", true),
+            ("the cruise's weight", t.w_cruise, "", false),
+            ("the yield margin", t.yield_margin, " m", false),
+            ("the yield's speed weight", t.w_yield, "", false),
+        ];
+        for (what, value, unit, strict) in finite {
+            let sign = if strict { ">" } else { ">=" };
+            if !(value.is_finite() && (value > 0.0 || (!strict && value == 0.0))) {
+                return bad(format!(
+                    "{what} must be finite and {sign} 0{unit}, got {value}"
+                ));
+            }
         }
         if self.road.curvature.is_finite()
             && 2.0 * self.road.lane_width * self.road.curvature.abs() >= 1.0
@@ -240,31 +251,6 @@ impl Scenario {
                 "a bend of radius {} m cannot hold two lanes of {} m",
                 1.0 / self.road.curvature.abs(),
                 self.road.lane_width
-            ));
-        }
-        let t = &self.tuning;
-        if !(t.cruise_speed > 0.0 && t.cruise_speed.is_finite()) {
-            return bad(format!(
-                "the cruise speed must be finite and > 0 m/s, got {}",
-                t.cruise_speed
-            ));
-        }
-        if !(t.w_cruise >= 0.0 && t.w_cruise.is_finite()) {
-            return bad(format!(
-                "the cruise's weight must be finite and >= 0, got {}",
-                t.w_cruise
-            ));
-        }
-        if !(t.yield_margin >= 0.0 && t.yield_margin.is_finite()) {
-            return bad(format!(
-                "the yield margin must be finite and >= 0 m, got {}",
-                t.yield_margin
-            ));
-        }
-        if !(t.w_yield >= 0.0 && t.w_yield.is_finite()) {
-            return bad(format!(
-                "the yield's speed weight must be finite and >= 0, got {}",
-                t.w_yield
             ));
         }
         if !(t.yield_floor > 0.0 && t.yield_floor < t.cruise_speed) {
