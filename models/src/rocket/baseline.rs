@@ -16,9 +16,9 @@
 
 use flop_runtime::{Controller, SVector};
 
+use super::guidance::guided_attitude;
 use super::landing::{
-    base_altitude, guided_attitude, LandingError, LandingTuning, COLD_GAS_TORQUE, GIMBAL_LIMIT,
-    MIN_THROTTLE,
+    base_altitude, LandingError, LandingTuning, COLD_GAS_TORQUE, GIMBAL_LIMIT, MIN_THROTTLE,
 };
 use super::{M, N};
 use crate::rigid_bodies::{rigid_body, Rocket};

@@ -9,9 +9,10 @@ use flop_runtime::{
 };
 
 use super::baseline::{Hoverslam, HoverslamPilot};
+use super::guidance::guided_attitude;
 use super::landing::{
-    config, flown, guided_attitude, measure, plant, start, Landing, LandingError, Touchdown,
-    UntilTouchdown, MIN_THROTTLE, STEP,
+    config, flown, measure, plant, start, Landing, LandingError, Touchdown, UntilTouchdown,
+    MIN_THROTTLE, STEP,
 };
 use super::{M, N};
 use crate::rigid_bodies::Rocket;

@@ -33,9 +33,10 @@ use flop_runtime::{
     Sample, Schedule, Switch, Trajectory,
 };
 
+use super::guidance::guided_attitude;
 use super::landing::{
-    self, config, flown, guided_attitude, GuidanceLaw, Landing, LandingError, LandingTuning,
-    Touchdown, Uncertainty, MIN_THROTTLE, STEP,
+    self, config, flown, GuidanceLaw, Landing, LandingError, LandingTuning, Touchdown, Uncertainty,
+    MIN_THROTTLE, STEP,
 };
 use super::steering::{
     against_the_air, aim_entry_burn, descent_guidance, entry_velocity, pointing, unit,

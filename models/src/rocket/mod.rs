@@ -14,6 +14,7 @@
 pub mod baseline;
 pub mod campaign;
 pub mod flight;
+pub mod guidance;
 mod ignition;
 pub mod landing;
 pub mod mission;

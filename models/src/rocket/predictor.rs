@@ -18,8 +18,9 @@
 //! Written here rather than taken from a crate: it is a few lines of explicit midpoint
 //! integration of a point mass, and it must not allocate.
 
+use super::guidance::landing_acceleration;
 use super::ignition;
-use super::landing::{base_height, landing_acceleration, LandingTuning};
+use super::landing::{base_height, LandingTuning};
 use super::N;
 use crate::rigid_bodies::{rigid_body, RocketParams};
 use flop_runtime::SVector;
