@@ -6,7 +6,7 @@
 
 use flop_runtime::SVector;
 use models::rocket::campaign::descent_campaign;
-use models::rocket::landing::{base_altitude, LIMITS};
+use models::rocket::landing::{base_altitude, Touchdown, LIMITS};
 use models::rocket::mission::{
     fly, Aiming, Mission, MissionResult, CUT_OFF_FASTEST, CUT_OFF_SLOWEST, FLIP_TOLERANCE, PHASES,
     SETTLED_RATE,
@@ -125,6 +125,23 @@ fn a_50_km_per_h_wind_lands_the_stage_softly_off_the_pad() {
     assert!((touchdown.miss - 267.5).abs() < 5.0, "{}", touchdown.miss);
 }
 
+/// Flies `mission` and checks that its entry burn was cut off within 5 m/s of `speed`
+/// and that it touched down no faster than the limit down, `miss` m (within 20 m) from
+/// the pad; the touchdown.
+fn aimed_cut(mission: &Mission, speed: f64, miss: f64) -> Touchdown {
+    let result = fly(mission).unwrap();
+    let (_, x) = first_of(&result, 3);
+    let cut = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
+    assert!((cut - speed).abs() < 5.0, "{cut}");
+    let touchdown = result.touchdown.expect("touches down");
+    assert!(
+        touchdown.vertical_speed <= LIMITS.vertical_speed,
+        "{touchdown:?}"
+    );
+    assert!((touchdown.miss - miss).abs() < 20.0, "{}", touchdown.miss);
+    touchdown
+}
+
 /// The entry burn aimed by the predictor-corrector cut-off (`Aiming::Predicted`, the
 /// default) ends where the predicted rest point comes back to the pad, not at the
 /// re-entry speed. With the pad 5 km short of where the unaimed calm flight comes down,
@@ -135,47 +152,21 @@ fn a_50_km_per_h_wind_lands_the_stage_softly_off_the_pad() {
 /// within the limits (9-34 m off).
 #[test]
 fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
-    let cut_speed = |result: &MissionResult| {
-        let (_, x) = first_of(result, 3);
-        (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt()
-    };
     let mut short = Mission::nominal();
     short.downrange -= 5000.0;
     short.tuning.aiming = Aiming::StopPoint;
     let lost = fly(&short).unwrap().touchdown.expect("touches down");
     assert!(lost.vertical_speed > 30.0, "{lost:?}");
     short.tuning.aiming = Aiming::Predicted;
-    let result = fly(&short).unwrap();
-    let speed = cut_speed(&result);
-    assert!(
-        (speed - CUT_OFF_SLOWEST * short.entry_speed).abs() < 5.0,
-        "{speed}"
-    );
-    let touchdown = result.touchdown.expect("touches down");
-    assert!(
-        touchdown.vertical_speed <= LIMITS.vertical_speed,
-        "{touchdown:?}"
-    );
-    assert!((touchdown.miss - 1550.4).abs() < 20.0, "{}", touchdown.miss);
+    aimed_cut(&short, CUT_OFF_SLOWEST * short.entry_speed, 1550.4);
 
     let mut long = Mission::nominal();
     long.downrange += 5000.0;
-    let result = fly(&long).unwrap();
-    let speed = cut_speed(&result);
-    assert!(
-        (speed - CUT_OFF_FASTEST * long.entry_speed).abs() < 5.0,
-        "{speed}"
-    );
-    let touchdown = result.touchdown.expect("touches down");
-    assert!(
-        touchdown.vertical_speed <= LIMITS.vertical_speed,
-        "{touchdown:?}"
-    );
+    let touchdown = aimed_cut(&long, CUT_OFF_FASTEST * long.entry_speed, 2847.3);
     assert!(
         touchdown.horizontal_speed <= LIMITS.horizontal_speed,
         "{touchdown:?}"
     );
-    assert!((touchdown.miss - 2847.3).abs() < 20.0, "{}", touchdown.miss);
 
     for shift in [-1000.0, 1000.0] {
         let mut moved = Mission::nominal();

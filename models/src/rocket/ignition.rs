@@ -9,14 +9,19 @@ use crate::rigid_bodies::{rigid_body, RocketParams};
 /// dry.
 pub const IGNITION_CEILING: f64 = 1.26;
 
+/// The stage's drag area C_A S falling engines first (m²): the base's, with the grid
+/// fins' lattices if they are deployed.
+pub(super) fn drag_area(p: &RocketParams) -> f64 {
+    let area = 0.25 * std::f64::consts::PI * p.diameter * p.diameter;
+    p.c_axial_base * area + 4.0 * p.fins * p.fin_area * p.fin_axial
+}
+
 /// The speed at which the landing burn lights at its highest, with propellant `fuel`:
 /// [`IGNITION_CEILING`] times the terminal speed at sea level, engines first, with the
 /// grid fins' drag if they are deployed.
 pub(super) fn ignition_speed(p: &RocketParams, fuel: f64) -> f64 {
-    let area = 0.25 * std::f64::consts::PI * p.diameter * p.diameter;
-    let drag_area = p.c_axial_base * area + 4.0 * p.fins * p.fin_area * p.fin_axial;
     let (rho0, _) = rigid_body::atmosphere(0.0);
-    IGNITION_CEILING * (2.0 * (p.m_dry + fuel) * p.g0 / (rho0 * drag_area)).sqrt()
+    IGNITION_CEILING * (2.0 * (p.m_dry + fuel) * p.g0 / (rho0 * drag_area(p))).sqrt()
 }
 
 /// Whether the landing burn must light, the engines' base `height` m over the pad, the

@@ -29,13 +29,13 @@
 
 use flop_runtime::supervised::Supervised;
 use flop_runtime::{
-    simulate_into, CostSpec, FlopError, InputLinearisation, Phase, Plant, Recorder, SVector,
-    Sample, Schedule, Switch, Trajectory,
+    simulate_into, CostSpec, FlopError, InputLinearisation, Phase, Plant, SVector, Schedule,
+    Switch, Trajectory,
 };
 
 use super::guidance::guided_attitude;
 use super::landing::{
-    self, config, flown, GuidanceLaw, Landing, LandingError, LandingTuning, Touchdown, Uncertainty,
+    self, config, flown, GuidanceLaw, Landing, LandingError, LandingTuning, Uncertainty,
     MIN_THROTTLE, STEP,
 };
 use super::steering::{
@@ -43,8 +43,11 @@ use super::steering::{
 };
 use super::{pitched, M, N};
 
-use super::ignition::must_light;
 pub use super::ignition::IGNITION_CEILING;
+pub use super::measured::MissionResult;
+use super::measured::Stretch;
+use super::phases::{braked, flipped, ignition};
+pub use super::phases::{FLIP_TOLERANCE, PHASES, PHASE_ENGINES, PHASE_FINS, SETTLED_RATE};
 pub use super::steering::{CUT_OFF_FASTEST, CUT_OFF_SLOWEST};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
@@ -60,17 +63,6 @@ pub const NOMINAL_DOWNRANGE: f64 = 365.66e3;
 /// (`campaign::descent_campaign`), 57 unaimed descents touched down faster than the
 /// 3 m/s limit at 1e-2 and 3 at 1e-1; aimed ([`Aiming::Predicted`]), 35 and 1.
 pub const LANDING_VELOCITY_WEIGHT: f64 = 1.0e-1;
-
-/// The phases' names, in order.
-pub const PHASES: [&str; 5] = ["flip", "coast", "entry burn", "descent", "landing"];
-/// The engines lit in each phase.
-pub const PHASE_ENGINES: [f64; 5] = [0.0, 0.0, 3.0, 0.0, 1.0];
-/// Whether the grid fins are deployed in each phase (1) or stowed (0).
-pub const PHASE_FINS: [f64; 5] = [0.0, 1.0, 1.0, 1.0, 1.0];
-/// The flip ends within this angle of its attitude (rad): 2°.
-pub const FLIP_TOLERANCE: f64 = 2.0 * std::f64::consts::PI / 180.0;
-/// ... with every body rate below this (rad/s): 0.5°/s.
-pub const SETTLED_RATE: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 /// A descent from the flip to touchdown.
 #[derive(Clone, Debug, PartialEq)]
@@ -360,74 +352,6 @@ fn phase_cost(mission: &Mission, k: usize) -> CostSpec<N, M> {
         throttle, gimbal, gimbal, roll, torque, torque, fin, fin,
     ]));
     cost
-}
-
-/// The flip is over: within [`FLIP_TOLERANCE`] of its attitude, the rates settled.
-fn flipped(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
-    let aligned = x[3] * p.qt0 + x[4] * p.qt1 + x[5] * p.qt2 + x[6] * p.qt3;
-    let rate = (x[10] * x[10] + x[11] * x[11] + x[12] * x[12]).sqrt();
-    1.0 - aligned * aligned <= (0.5 * FLIP_TOLERANCE).sin().powi(2) && rate <= SETTLED_RATE
-}
-
-/// The entry burn is over: the speed is down to |v_T|. (The burn steers along v_T − v,
-/// but cannot reach v_T itself: the thrust brakes the fall's speed along with the
-/// horizontal one, and only gravity adds to it.)
-fn braked(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
-    let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
-    speed <= p.vt_n.hypot(p.vt_e).hypot(p.vt_d)
-}
-
-/// The engine must light ([`super::ignition`]'s condition, at the base's height).
-fn ignition(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
-    let speed2 = x[7] * x[7] + x[8] * x[8] + x[9] * x[9];
-    must_light(p, landing::base_height(p, x), speed2, x[13])
-}
-
-/// What a mission measured: when each phase began, the state then, each phase's peak
-/// accelerations, and the touchdown.
-#[derive(Clone, Debug)]
-pub struct MissionResult {
-    /// When each phase was entered (s), `None` for a phase never reached.
-    pub entered: [Option<f64>; 5],
-    /// The altitude (m) and speed (m/s) on entering each phase.
-    pub entry_state: [Option<(f64, f64)>; 5],
-    /// Each phase's largest specific force along the body's axis, in g.
-    pub peak_axial: [f64; 5],
-    /// ... and across it.
-    pub peak_lateral: [f64; 5],
-    /// The touchdown, if the stage reached the pad's height (its `trajectory` is
-    /// empty: the run is [`MissionResult::trajectory`]; its fuel is the mission's).
-    pub touchdown: Option<Touchdown>,
-    /// The whole run (its samples' `phase` say which phase flew them).
-    pub trajectory: Trajectory<N, M>,
-}
-
-/// Records one phase's stretch of the run into the mission's trajectory, ending it
-/// when the phase changes or the base reaches the pad.
-struct Stretch<'a> {
-    plant: &'a Rocket,
-    trajectory: &'a mut Trajectory<N, M>,
-    phase: usize,
-    /// The first sample repeats the last stretch's last; it is skipped after the first.
-    skip_first: bool,
-    last: Option<(f64, SVector<f64, N>, usize)>,
-    down: bool,
-}
-
-impl Recorder<N, M> for Stretch<'_> {
-    fn record(&mut self, sample: &Sample<'_, N, M>) {
-        if self.skip_first {
-            self.skip_first = false;
-        } else {
-            self.trajectory.record(sample);
-        }
-        self.last = Some((sample.t, sample.x, sample.phase));
-        self.down = landing::base_altitude(self.plant, &sample.x) <= 0.0;
-    }
-
-    fn finished(&self) -> bool {
-        self.down || self.last.is_some_and(|(_, _, phase)| phase != self.phase)
-    }
 }
 
 /// Flies `mission` under FLOP, once [`Mission::check`] accepts it: the five phases in

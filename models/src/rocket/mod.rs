@@ -17,7 +17,9 @@ pub mod flight;
 pub mod guidance;
 mod ignition;
 pub mod landing;
+mod measured;
 pub mod mission;
+mod phases;
 mod predictor;
 mod steering;
 

@@ -4,11 +4,11 @@
 //!
 //! The stage is a point mass falling engines first, its engines off, through the
 //! controller's model of the air (its wind, the standard atmosphere, the drag area of
-//! the base and the deployed grid fins, as `ignition::ignition_speed` counts
-//! it), under gravity falling as (R/(R+h))². The fall ends where the landing burn must
-//! light (the mission's ignition switch, the stage taken upright; the crossing found to
-//! 1/64 of a step); the landing burn then brakes the fall at a_ref along its schedule
-//! while the drift and the offset follow the landing guidance's own law
+//! the base and the deployed grid fins, `ignition::drag_area`), under gravity falling
+//! as (R/(R+h))². The fall ends where the landing burn must light (the mission's
+//! ignition switch, the stage taken upright; the crossing found to 1/64 of a step);
+//! the landing burn then brakes the fall at a_ref along its schedule while the drift
+//! and the offset follow the landing guidance's own law
 //! ([`landing_acceleration`], the tilt taken as asked). Taking the burn as braking the
 //! drift evenly, a carry of v_h T_b / 2, left the calm flight 260 m short: the law
 //! brakes the drift sooner. The attitude's dynamics, the lift of a lean and the
@@ -124,8 +124,7 @@ pub(super) fn rest_point(
         v: [vn, ve, vd],
         fuel: x[13],
     };
-    let area = 0.25 * std::f64::consts::PI * p.diameter * p.diameter;
-    let drag_area = p.c_axial_base * area + 4.0 * p.fins * p.fin_area * p.fin_axial;
+    let drag_area = ignition::drag_area(p);
     let mut t = 0.0;
     let bad = |s: &Mass| !s.r.iter().chain(&s.v).all(|c| c.is_finite()) || -s.r[2] < 0.0;
     while !must_light(p, &s) {
@@ -248,8 +247,7 @@ mod tests {
         // ignition is found within the step, not at its end (which would move the rest
         // point by up to 0.5 s of drift, 75 m, between two of them).
         let (p, landing) = model((0.0, 0.0));
-        let area = 0.25 * std::f64::consts::PI * p.diameter * p.diameter;
-        let drag_area = p.c_axial_base * area + 4.0 * p.fins * p.fin_area * p.fin_axial;
+        let drag_area = ignition::drag_area(&p);
         let x = falling((-3e3, 0.0), 15e3, [150.0, 0.0, 300.0]);
         let mut s = Mass {
             r: [x[0], x[1], x[2]],
