@@ -1496,13 +1496,13 @@ fn rocket_landings_run_and_sweep() {
             && stdout.contains("baseline  within the limits: 13 (54.2 %)"),
         "{stdout}"
     );
-    // The whole descents' campaigns: none on the pad; unaimed 22 soft but off it,
-    // aimed all 24.
+    // The whole descents' campaigns: unaimed 1 on the pad and 23 soft but off it;
+    // aimed 23 on the pad and 1 soft but off it.
     assert!(
         stdout.contains(
-            "FLOP, entry burn no aim descents within the limits: 0 (0.0 %); soft but off the pad: 22"
+            "FLOP, entry burn no aim descents within the limits: 1 (4.2 %); soft but off the pad: 23"
         ) && stdout.contains(
-            "FLOP, entry burn aimed  descents within the limits: 0 (0.0 %); soft but off the pad: 24"
+            "FLOP, entry burn aimed  descents within the limits: 23 (95.8 %); soft but off the pad: 1"
         ),
         "{stdout}"
     );

@@ -60,7 +60,7 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
     let (_, x) = first_of(&result, 2);
     assert!(-x[2] <= mission.entry_altitude && -x[2] > mission.entry_altitude - 200.0);
 
-    // The entry burn is cut off on its prediction (`Aiming::Predicted`): at 803.9 m/s,
+    // The entry burn is cut off on its prediction (`Aiming::Predicted`): at 794.4 m/s,
     // within its bounds around the re-entry speed.
     let (_, x) = first_of(&result, 3);
     let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
@@ -69,8 +69,8 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
             .contains(&speed),
         "{speed}"
     );
-    assert!((speed - 803.9).abs() < 5.0, "{speed}");
-    assert!((-x[2] - 19.36e3).abs() < 0.1e3, "{}", -x[2]);
+    assert!((speed - 794.4).abs() < 5.0, "{speed}");
+    assert!((-x[2] - 19.29e3).abs() < 0.1e3, "{}", -x[2]);
 
     // The landing burn lights low, near the terminal speed, below the ceiling.
     let (_, x) = first_of(&result, 4);
@@ -79,8 +79,8 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
 
     let touchdown = result.touchdown.expect("touches down");
     assert!(touchdown.within(&LIMITS), "{touchdown:?}");
-    assert!((touchdown.miss - 1.6).abs() < 1.0, "{}", touchdown.miss);
-    assert!((touchdown.fuel_used - 36.0e3).abs() < 0.2e3);
+    assert!(touchdown.miss < 2.0, "{}", touchdown.miss);
+    assert!((touchdown.fuel_used - 35.94e3).abs() < 0.2e3);
     let worst =
         t.x.iter()
             .map(|x| ((x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]).sqrt() - 1.0).abs())
@@ -93,36 +93,59 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
 }
 
 /// Wind at every height (the thesis: 50-70 km/h handled "with some misalignment of
-/// the final landing spot"): a 50 km/h tailwind lands the stage softly (1.2 m/s down,
-/// 0.8 m/s across, 1.4° of tilt) but 101 m past the pad, outside the landing zone's 43 m
-/// (unaimed, `Aiming::StopPoint`: 382 m). The aimed burn reaches a pad moved by 500 m
-/// in calm (9 m off; unaimed 268 m). The landing burn alone lands in the same winds
-/// (`rocket.rs`).
+/// the final landing spot", stronger winds fail): a 50 km/h wind from any side lands the
+/// stage within the limits, 10.8-18.7 m from the pad (before the descent steered by the
+/// prediction: 101 m past it in the tailwind, 225 m off in the crosswind). From 70
+/// km/h the stage touches down drifting at 1.6 m/s, and at 90 km/h 2.9-3.0 m/s, over
+/// the 1 m/s limit: the upright stage's cross-flow in the last metres, where the tilt
+/// fades out. Unaimed (`Aiming::StopPoint`) the tailwind lands it 427 m past the pad.
+/// The aimed burn reaches a pad moved by 500 m in calm (1.0 m off; unaimed 250 m).
 #[test]
-fn a_50_km_per_h_wind_lands_the_stage_softly_off_the_pad() {
-    let soft = |t: &models::rocket::landing::Touchdown| {
-        LIMITS.vertical_speed >= t.vertical_speed
-            && LIMITS.horizontal_speed >= t.horizontal_speed
-            && LIMITS.tilt >= t.tilt
-    };
+fn a_50_km_per_h_wind_from_any_side_lands_the_stage_within_the_limits() {
+    for (wind, miss) in [
+        ((50.0, 0.0), 16.8),
+        ((-50.0, 0.0), 10.8),
+        ((0.0, 50.0), 19.0),
+        ((0.0, -50.0), 18.7),
+    ] {
+        let mut mission = Mission::nominal();
+        mission.wind = (wind.0 / 3.6, wind.1 / 3.6);
+        let touchdown = fly(&mission).unwrap().touchdown.expect("touches down");
+        assert!(touchdown.within(&LIMITS), "{wind:?}: {touchdown:?}");
+        assert!(
+            (touchdown.miss - miss).abs() < 10.0,
+            "{wind:?}: {}",
+            touchdown.miss
+        );
+    }
+    for kmh in [70.0, 90.0] {
+        let mut mission = Mission::nominal();
+        mission.wind = (kmh / 3.6, 0.0);
+        let touchdown = fly(&mission).unwrap().touchdown.expect("touches down");
+        assert!(
+            touchdown.vertical_speed <= LIMITS.vertical_speed,
+            "{touchdown:?}"
+        );
+        assert!(
+            touchdown.horizontal_speed > LIMITS.horizontal_speed,
+            "{touchdown:?}"
+        );
+        assert!(touchdown.miss < 43.0, "{touchdown:?}");
+    }
     let mut mission = Mission::nominal();
     mission.wind = (50.0 / 3.6, 0.0);
-    let touchdown = fly(&mission).unwrap().touchdown.expect("touches down");
-    assert!(soft(&touchdown), "{touchdown:?}");
-    assert!((touchdown.miss - 101.2).abs() < 5.0, "{}", touchdown.miss);
     mission.tuning.aiming = Aiming::StopPoint;
     let touchdown = fly(&mission).unwrap().touchdown.expect("touches down");
-    assert!(soft(&touchdown), "{touchdown:?}");
-    assert!((touchdown.miss - 382.4).abs() < 5.0, "{}", touchdown.miss);
+    assert!((touchdown.miss - 426.8).abs() < 20.0, "{}", touchdown.miss);
 
     let mut moved = Mission::nominal();
     moved.downrange -= 500.0;
     let touchdown = fly(&moved).unwrap().touchdown.expect("touches down");
     assert!(touchdown.within(&LIMITS), "{touchdown:?}");
-    assert!((touchdown.miss - 9.4).abs() < 5.0, "{}", touchdown.miss);
+    assert!(touchdown.miss < 5.0, "{}", touchdown.miss);
     moved.tuning.aiming = Aiming::StopPoint;
     let touchdown = fly(&moved).unwrap().touchdown.expect("touches down");
-    assert!((touchdown.miss - 267.5).abs() < 5.0, "{}", touchdown.miss);
+    assert!((touchdown.miss - 249.6).abs() < 5.0, "{}", touchdown.miss);
 }
 
 /// Flies `mission` and checks that its entry burn was cut off within 5 m/s of `speed`
@@ -145,24 +168,24 @@ fn aimed_cut(mission: &Mission, speed: f64, miss: f64) -> Touchdown {
 /// The entry burn aimed by the predictor-corrector cut-off (`Aiming::Predicted`, the
 /// default) ends where the predicted rest point comes back to the pad, not at the
 /// re-entry speed. With the pad 5 km short of where the unaimed calm flight comes down,
-/// the unaimed stage is lost (65 m/s down); the aimed one brakes to its slowest cut-off
-/// (600 m/s) and touches down at 2.8 m/s down, 4.0 m/s across, 1.55 km past the pad.
-/// With the pad 5 km further on it cuts off at its fastest (1,000 m/s) and lands softly
-/// 2.85 km short of it (the unaimed 4.47 km); from 1 km short to 1 km further on it lands
-/// within the limits (9-34 m off).
+/// the unaimed stage lands softly 4.75 km past it; the aimed one brakes to 479 m/s and
+/// lands within the limits, 2.9 m off. With the pad 5 km further on it cuts off at its
+/// fastest (1,200 m/s) and lands softly 713 m short of it (the unaimed 4.71 km); from 1
+/// km short to 1 km further on it lands within the limits (0.2-2.1 m off).
 #[test]
 fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
     let mut short = Mission::nominal();
     short.downrange -= 5000.0;
     short.tuning.aiming = Aiming::StopPoint;
-    let lost = fly(&short).unwrap().touchdown.expect("touches down");
-    assert!(lost.vertical_speed > 30.0, "{lost:?}");
+    let unaimed = fly(&short).unwrap().touchdown.expect("touches down");
+    assert!((unaimed.miss - 4749.6).abs() < 20.0, "{unaimed:?}");
     short.tuning.aiming = Aiming::Predicted;
-    aimed_cut(&short, CUT_OFF_SLOWEST * short.entry_speed, 1550.4);
+    let touchdown = aimed_cut(&short, 479.1, 2.9);
+    assert!(touchdown.within(&LIMITS), "{touchdown:?}");
 
     let mut long = Mission::nominal();
     long.downrange += 5000.0;
-    let touchdown = aimed_cut(&long, CUT_OFF_FASTEST * long.entry_speed, 2847.3);
+    let touchdown = aimed_cut(&long, CUT_OFF_FASTEST * long.entry_speed, 712.6);
     assert!(
         touchdown.horizontal_speed <= LIMITS.horizontal_speed,
         "{touchdown:?}"
@@ -173,22 +196,24 @@ fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
         moved.downrange += shift;
         let touchdown = fly(&moved).unwrap().touchdown.expect("touches down");
         assert!(touchdown.within(&LIMITS), "{shift}: {touchdown:?}");
-        assert!(touchdown.miss < 35.0, "{shift}: {}", touchdown.miss);
+        assert!(touchdown.miss < 5.0, "{shift}: {}", touchdown.miss);
     }
 }
 
 /// The thesis's re-entry speed, 1,200 m/s, with the pad 3 km further on: the aimed burn
-/// is cut off near it (1,226 m/s at 21.5 km), and the stage lands softly, 123 m off.
+/// is cut off near it (1,267 m/s at 21.7 km), and the stage lands within the limits,
+/// 27 m off (before the descent steered by the prediction: softly, 123 m off; with the
+/// approach speed raised and the tilt not bounded by the thrust, at 6.5 m/s down).
 #[test]
-fn a_re_entry_at_the_thesis_1200_m_per_s_lands_softly() {
+fn a_re_entry_at_the_thesis_1200_m_per_s_lands_within_the_limits() {
     let mut fast = Mission::nominal();
     fast.entry_speed = 1200.0;
     fast.downrange += 3000.0;
     let result = fly(&fast).unwrap();
     let (_, x) = first_of(&result, 3);
     let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
-    assert!((speed - 1226.0).abs() < 5.0, "{speed}");
-    assert!((-x[2] - 21.47e3).abs() < 0.1e3, "{}", -x[2]);
+    assert!((speed - 1267.0).abs() < 5.0, "{speed}");
+    assert!((-x[2] - 21.73e3).abs() < 0.1e3, "{}", -x[2]);
     let touchdown = result.touchdown.expect("touches down");
     assert!(touchdown.tilt <= LIMITS.tilt, "{touchdown:?}");
     assert!(
@@ -199,7 +224,8 @@ fn a_re_entry_at_the_thesis_1200_m_per_s_lands_softly() {
         touchdown.horizontal_speed <= LIMITS.horizontal_speed,
         "{touchdown:?}"
     );
-    assert!((touchdown.miss - 123.3).abs() < 5.0, "{}", touchdown.miss);
+    assert!(touchdown.within(&LIMITS), "{touchdown:?}");
+    assert!((touchdown.miss - 27.2).abs() < 10.0, "{}", touchdown.miss);
 }
 
 /// A phase whose end already holds when it is entered is passed through in the same
@@ -285,20 +311,23 @@ fn a_crosswind_does_not_keep_the_flip_from_ending() {
     assert!(worst_roll < 1e-3, "{worst_roll}");
 }
 
-/// The first 24 runs' counts, measured.
-const LANDED_UNAIMED: usize = 0;
-const SOFT_UNAIMED: usize = 22;
-const LANDED_AIMED: usize = 0;
+/// The first 24 runs' counts, measured (of all 200: 24 within the limits and 200 soft
+/// unaimed, 184 and 200 aimed; `cargo run --release -p models --example
+/// rocket_mission`).
+const LANDED_UNAIMED: usize = 1;
+const SOFT_UNAIMED: usize = 24;
+const LANDED_AIMED: usize = 23;
 const SOFT_AIMED: usize = 24;
-/// The aimed campaign's worst miss (m), measured: 469 (the unaimed's 2,236).
-const WORST_MISS_AIMED: f64 = 500.0;
+/// The aimed campaign's worst miss (m), measured: 57.8 (the unaimed's 3,127).
+const WORST_MISS_AIMED: f64 = 60.0;
 
 /// A seeded campaign of whole descents (`rocket::campaign::descent_campaign`: a wind of
 /// 0-50 km/h from any direction at every height, the dry mass ±5 %, the drag ±20 %, the
 /// thrust ±3 %), the entry burn unaimed and aimed. Of 200 (`cargo run --release -p models
-/// --example rocket_mission`): unaimed, none on the pad, 196 soft off it, 4 not soft (57
-/// too fast with the landing's velocity weight at 1e-2); aimed, 8 on the pad (4 %), 191
-/// soft off it (median miss 203 m), 1 not soft.
+/// --example rocket_mission`): unaimed, 24 within the limits and 176 soft off the pad
+/// (median miss 712 m); aimed, 184 within the limits (92 %) and 16 soft off the pad
+/// (median miss of all 13 m, worst 118 m). Before the descent steered by the prediction,
+/// aimed: 8 within, 191 soft off the pad (median 203 m), 1 not soft.
 #[test]
 fn a_campaign_of_24_descents() {
     let c = descent_campaign(0, 24, Aiming::StopPoint);

@@ -130,7 +130,7 @@ impl Controller<N, M> for HoverslamPilot {
         let throttle = (mass * (p.g0 + brake) / (p.thrust_sl * cos_tilt)).clamp(MIN_THROTTLE, 1.0);
         // Quaternion feedback: the error's vector part (twice it is the rotation's axis
         // times its angle, for small angles), the short way round.
-        let target = guided_attitude(&self.model, &self.guidance, x);
+        let target = guided_attitude(&self.model, &self.guidance, x, (0.0, 0.0));
         let e = relative(target, q);
         let sign = if e[0] < 0.0 { -1.0 } else { 1.0 };
         let angle = [2.0 * sign * e[1], 2.0 * sign * e[2], 2.0 * sign * e[3]];

@@ -85,7 +85,7 @@ pub fn run_with(landing: &Landing, pilot: &Pilot) -> Result<Option<Touchdown>, L
                 .map_err(at_start)?;
             let tuning = landing.tuning.clone();
             let guided = Supervised::new(controller, move |_t, x: &SVector<f64, N>, c| {
-                let q = guided_attitude(&plant, &tuning, x);
+                let q = guided_attitude(&plant, &tuning, x, (0.0, 0.0));
                 c.update_params(|p| (p.qt0, p.qt1, p.qt2, p.qt3) = (q[0], q[1], q[2], q[3]))
             });
             let mut flop = Refused(guided);

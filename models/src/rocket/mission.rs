@@ -33,14 +33,13 @@ use flop_runtime::{
     Switch, Trajectory,
 };
 
-use super::guidance::guided_attitude;
 use super::landing::{
     self, config, flown, GuidanceLaw, Landing, LandingError, LandingTuning, Uncertainty,
     MIN_THROTTLE, STEP,
 };
-use super::steering::{
-    against_the_air, aim_entry_burn, descent_guidance, entry_velocity, pointing, unit,
-};
+use super::steering::entry_velocity;
+pub use super::targets::Aiming;
+use super::targets::Targets;
 use super::{pitched, M, N};
 
 pub use super::ignition::IGNITION_CEILING;
@@ -63,6 +62,14 @@ pub const NOMINAL_DOWNRANGE: f64 = 365.66e3;
 /// (`campaign::descent_campaign`), 57 unaimed descents touched down faster than the
 /// 3 m/s limit at 1e-2 and 3 at 1e-1; aimed ([`Aiming::Predicted`]), 35 and 1.
 pub const LANDING_VELOCITY_WEIGHT: f64 = 1.0e-1;
+
+/// The landing burn's approach speed in the whole descent (m/s, `LandingTuning::
+/// approach_speed`; the landing-burn study keeps 10): the bound on the offset's pull,
+/// which with 10 m/s kept the law from closing on an aim point the prediction had moved
+/// ahead (`burn_aim.rs`): of the 200-descent campaign, 140 land within the limits with
+/// 10 m/s and 184 with 60 m/s (before the pull's reach bound in `guidance.rs`, 40 m/s
+/// landed 11 fewer than 60 and 80 m/s one fewer).
+pub const LANDING_APPROACH_SPEED: f64 = 60.0;
 
 /// A descent from the flip to touchdown.
 #[derive(Clone, Debug, PartialEq)]
@@ -121,34 +128,16 @@ pub struct MissionTuning {
     /// (a chatter a 0.2 m/s crosswind set off, whose 1°/s kept the flip from ever
     /// ending). The landing-burn study keeps its own weights (`LandingTuning`).
     pub roll_weight: f64,
-    /// The descent's guidance time τ (s): it asks for the horizontal acceleration
-    /// −(v_h + p_h / τ) · 2/τ, as the landing's guidance does.
+    /// The descent's guidance time τ (s): it steers the predicted rest point R onto the
+    /// pad as Ṙ = −R/τ (`steering::descent_guidance`).
     pub guidance_time: f64,
-    /// The largest lean from the air's velocity the descent asks for (rad).
+    /// The largest lean from the air's velocity the descent asks for (rad, at most 45°);
+    /// the lean itself is the smallest that gives the acceleration asked for, or the one
+    /// that gives the most (`lean.rs`: 4-6° in the nominal flight).
     pub max_lean: f64,
     /// How the entry burn aims at the pad.
     #[cfg_attr(feature = "studies", serde(default))]
     pub aiming: Aiming,
-}
-
-/// How the entry burn aims at the pad.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "studies", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "studies", serde(rename_all = "kebab-case"))]
-pub enum Aiming {
-    /// Predictor-corrector cut-off: every control period a point-mass prediction of the
-    /// rest of the descent (`rocket/predictor.rs`: the fall through the model's air, then
-    /// the landing burn under its own guidance law) says where the stage would come to
-    /// rest were the burn cut off now. The burn adds to v_T the velocity across the track
-    /// that brings that point across onto the pad (`steering::CROSS_GAIN` times over),
-    /// and ends once the point has come back to the pad along the track, at 0.75-1.25
-    /// times the re-entry speed ([`CUT_OFF_SLOWEST`], [`CUT_OFF_FASTEST`]).
-    #[default]
-    Predicted,
-    /// No aim: v_T along the velocity's heading at the mission's angle, the burn ended at
-    /// the re-entry speed. The pad is where this calm flight comes down
-    /// ([`NOMINAL_DOWNRANGE`]), so that its calm miss is small by construction.
-    StopPoint,
 }
 
 impl Default for MissionTuning {
@@ -160,8 +149,8 @@ impl Default for MissionTuning {
             dtau: 1.0,
             input_weights: (1.0, 1.0e2, 1.0e-10, 1.0e2),
             roll_weight: 1.0e-8,
-            guidance_time: 20.0,
-            max_lean: 20f64.to_radians(),
+            guidance_time: 3.0,
+            max_lean: 12f64.to_radians(),
             aiming: Aiming::Predicted,
         }
     }
@@ -197,6 +186,7 @@ impl Mission {
                 law: GuidanceLaw::TimeToGo,
                 max_tilt: 25f64.to_radians(),
                 velocity: LANDING_VELOCITY_WEIGHT,
+                approach_speed: LANDING_APPROACH_SPEED,
                 ..LandingTuning::default()
             },
         }
@@ -207,7 +197,7 @@ impl Mission {
     /// re-entry speed of 300-2,000 m/s at 0-90° below the horizon; propellant of 0-60 t;
     /// a downrange distance within 2,000 km; a horizon of 0-1,800 s;
     /// the landing's checks on the rest; the tuning's weights ≥ 0, its Δτ, guidance time
-    /// and lean > 0.
+    /// and lean > 0, the lean at most 45°.
     pub fn check(&self) -> Result<(), LandingError> {
         let bad = |what: String| Err(LandingError::Bad(what));
         let all = [
@@ -277,6 +267,12 @@ impl Mission {
             return bad(format!(
                 "the tuning's weights must be finite and ≥ 0, its Δτ, input weights, guidance \
                  time and lean finite and > 0: {t:?}"
+            ));
+        }
+        if t.max_lean > 45f64.to_radians() {
+            return bad(format!(
+                "the descent's largest lean must be at most 45°, got {:.1}°",
+                t.max_lean.to_degrees()
             ));
         }
         Ok(())
@@ -396,12 +392,21 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         .controller_mut()
         .set_input_limits(sim.u_min, sim.u_max)
         .map_err(refused)?;
-    let tuning = mission.tuning.clone();
-    let landing_tuning = mission.landing.clone();
-    let (entry_speed, entry_angle) = (mission.entry_speed, mission.entry_angle);
     // The entry burn's predictions fly the descent's model (its fins, its landing
     // schedule).
-    let descent = phase_params(mission, 3);
+    let t = &mission.tuning;
+    let mut targets = Targets::new(
+        (t.guidance_time, t.max_lean),
+        t.aiming,
+        (mission.entry_speed, mission.entry_angle),
+        mission.landing.clone(),
+        phase_params(mission, 3),
+    );
+    let (aiming, entry_speed, entry_angle) = (
+        mission.tuning.aiming,
+        mission.entry_speed,
+        mission.entry_angle,
+    );
     let mut flop = Supervised::new(schedule, move |t, x: &SVector<f64, N>, s| {
         // Enter the phase this (t, x) is in first, so that its targets are set on its own
         // parameters before its first step (entering resets them to the phase's).
@@ -409,45 +414,8 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         let k = s.current();
         let c = s.controller_mut();
         let p = *c.params();
-        // The entry burn's aim this period, if it flies one.
-        let mut entry = None;
-        let q = match k {
-            0 => return Ok(()),
-            1 => against_the_air(x, &p, (0.0, 0.0), 0.0, 0.0),
-            // The thrust along the velocity still to be gained, v_T − v.
-            2 => {
-                let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
-                let target = match tuning.aiming {
-                    Aiming::StopPoint => entry_velocity(x, entry_speed, entry_angle),
-                    Aiming::Predicted => {
-                        entry =
-                            aim_entry_burn(&descent, &landing_tuning, x, entry_speed, entry_angle);
-                        entry.map_or_else(
-                            || entry_velocity(x, entry_speed, entry_angle),
-                            |aim| aim.target,
-                        )
-                    }
-                };
-                match unit([target[0] - vn, target[1] - ve, target[2] - vd]) {
-                    Some(nose) => pointing(x, nose),
-                    None => [x[3], x[4], x[5], x[6]],
-                }
-            }
-            3 => {
-                let wanted = descent_guidance(x, c.plant(), tuning.guidance_time);
-                let (rho, _) = rigid_body::atmosphere(-x[2]);
-                let mass = p.m_dry + x[13];
-                // Twice one pair's normal force per radian of lean, 2 ρ A c_N u_a², on the
-                // speed through the air: the body's cross-flow adds to the fins' (it is
-                // quadratic in the lean, with no slope of its own). With the fins' figure
-                // alone the stage leaned twice as far, and the calm flight touched down
-                // 372 m off at 3.4 m/s.
-                let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
-                let air2 = (vn - p.wind_n).powi(2) + (ve - p.wind_e).powi(2) + vd * vd;
-                let lift = 2.0 * rho * p.fin_area * p.fin_slope * air2 / mass;
-                against_the_air(x, &p, wanted, lift, tuning.max_lean)
-            }
-            _ => guided_attitude(c.plant(), &landing_tuning, x),
+        let Some((q, entry)) = targets.period(k, t, x, c.plant(), &p) else {
+            return Ok(());
         };
         c.update_params(|p| {
             (p.qt0, p.qt1, p.qt2, p.qt3) = (q[0], q[1], q[2], q[3]);
@@ -460,7 +428,7 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
                 // the re-entry speed, so near the burn's end v − v_T differs in the two
                 // (the velocity's weight, 1e-4, mainly holds the throttle at 1).
                 let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
-                let v = match (tuning.aiming, entry) {
+                let v = match (aiming, entry) {
                     (Aiming::StopPoint, _) => entry_velocity(x, entry_speed, entry_angle),
                     (Aiming::Predicted, aim) => {
                         let (target, cut) = aim.map_or_else(

@@ -11,17 +11,22 @@
 //! The plant is in [`crate::rigid_bodies`], one `plant!` invocation with the micro-robot's,
 //! so that both share the rigid-body helpers.
 
+mod air_data;
+mod attitude;
 pub mod baseline;
+mod burn_aim;
 pub mod campaign;
 pub mod flight;
 pub mod guidance;
 mod ignition;
 pub mod landing;
+mod lean;
 mod measured;
 pub mod mission;
 mod phases;
 mod predictor;
 mod steering;
+mod targets;
 
 pub use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 

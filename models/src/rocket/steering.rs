@@ -1,113 +1,82 @@
-//! The attitude targets of the descent's upper phases (`super::mission`): the shortest
-//! rotation to a direction, the nose against the air and leaned to steer, the entry
-//! burn's target velocity, and the descent's guidance towards the pad.
+//! The attitude targets of the descent's upper phases (`super::mission`): the nose
+//! against the air and leaned to steer (the lean in `lean.rs`, the geometry in
+//! `attitude.rs`), the entry burn's target velocity and cut-off, and the descent's
+//! guidance towards the pad.
 
-use flop_runtime::{Plant, SVector};
+use flop_runtime::SVector;
 
-use super::ignition::ignition_speed;
-use super::landing::{hamilton, LandingTuning};
+use super::attitude::{leaned, pointing, unit};
+use super::landing::LandingTuning;
 use super::predictor::rest_point;
 use super::N;
-use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
+use crate::rigid_bodies::{rigid_body, RocketParams};
 
-/// The descent's guidance: the horizontal acceleration (north, east) the lean must add
-/// to steer the point where the landing burn would bring the stage to rest onto the
-/// pad. The burn takes T_b = v_ignition / a_ref and, braking the drift v_h evenly,
-/// carries the stage v_h T_b / 2 further; so the stop point is s = p_h + v_h T_b / 2,
-/// and a total acceleration a = −(2 / T_b)(v_h + s / τ) makes ṡ = v_h + a T_b / 2 =
-/// −s / τ. What the air does already (the model's own acceleration with the fins
-/// centred) is taken off it.
-pub(super) fn descent_guidance(x: &SVector<f64, N>, model: &Rocket, tau: f64) -> (f64, f64) {
-    let p = &model.params;
-    let (vn, ve, _) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
-    let burn = ignition_speed(p, x[13]) / p.a_ref.max(1e-9);
-    let (sn, se) = (x[0] + 0.5 * vn * burn, x[1] + 0.5 * ve * burn);
-    // What the air does already, with the fins centred: the world frame's horizontal
-    // acceleration R (v̇ + ω × v).
-    let f = model.dynamics(x, &SVector::zeros());
-    let (ax, ay, az) = (
-        f[7] + x[11] * x[9] - x[12] * x[8],
-        f[8] + x[12] * x[7] - x[10] * x[9],
-        f[9] + x[10] * x[8] - x[11] * x[7],
-    );
-    let (an, ae, _) = rigid_body::to_world(x[3], x[4], x[5], x[6], ax, ay, az);
-    (
-        -(2.0 / burn) * (vn + sn / tau) - an,
-        -(2.0 / burn) * (ve + se / tau) - ae,
-    )
-}
-
-/// The unit quaternion of the shortest rotation taking the unit vector `a` to `b`.
-pub(super) fn shortest_arc(a: [f64; 3], b: [f64; 3]) -> [f64; 4] {
-    let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let axis = [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ];
-    let q = [1.0 + dot, axis[0], axis[1], axis[2]];
-    let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if norm < 1e-9 {
-        // Opposite: half a turn about any axis across `a`.
-        let across = if a[0].abs() < 0.9 {
-            [1.0, 0.0, 0.0]
-        } else {
-            [0.0, 1.0, 0.0]
-        };
-        let c = [
-            a[1] * across[2] - a[2] * across[1],
-            a[2] * across[0] - a[0] * across[2],
-            a[0] * across[1] - a[1] * across[0],
-        ];
-        let n = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-        return [0.0, c[0] / n, c[1] / n, c[2] / n];
+/// The descent's guidance: the horizontal acceleration (north, east; m/s²) that steers
+/// the predicted rest point R (`predictor.rs`, on the model `p`) onto the pad with the
+/// time constant `tau`, Ṙ = −R/τ. A push a moves R at S a, S the rest point's shift per
+/// m/s of drift (a second prediction with 1 m/s added along R), so a = −R / (S τ); the
+/// predictions take the stage as turned into the flow, so that a is what a lean must add
+/// to what the air does already. `None` when a prediction fails or the drift does not
+/// move the rest point. (The earlier guidance steered the stop point p_h + v_h T_b / 2,
+/// the landing burn's carry taken as even braking, with the lean's force taken as
+/// pushing the stage away from where its nose leans: the force pushes the other way at
+/// small leans (`lean.rs`), and the stop point leaves out the wind's drift in the burn:
+/// 225 m off in a 50 km/h crosswind.)
+pub(super) fn descent_guidance(
+    p: &RocketParams,
+    landing: &LandingTuning,
+    x: &SVector<f64, N>,
+    tau: f64,
+) -> Option<(f64, f64)> {
+    let rest = rest_point(p, landing, x)?;
+    let miss = rest[0].hypot(rest[1]);
+    if miss < 1e-6 {
+        return Some((0.0, 0.0));
     }
-    q.map(|v| v / norm)
+    let along = [rest[0] / miss, rest[1] / miss];
+    let shift = shift_per_drift(p, landing, x, rest, along)?;
+    let k = -1.0 / (shift * tau);
+    Some((k * rest[0], k * rest[1]))
 }
 
-/// The attitude with the nose along the unit vector `nose` (north, east, down), reached
-/// from the present attitude by the shortest rotation, so that the roll is kept.
-pub(super) fn pointing(x: &SVector<f64, N>, nose: [f64; 3]) -> [f64; 4] {
-    let q = [x[3], x[4], x[5], x[6]];
-    let (bx, by, bz) = rigid_body::to_world(q[0], q[1], q[2], q[3], 1.0, 0.0, 0.0);
-    hamilton(shortest_arc([bx, by, bz], nose), q)
+/// How far (m) the rest point `rest` of the stage in state `x` moves along the horizontal
+/// unit vector `e` per m/s of drift added along it (a second prediction, on the model
+/// `p` and the landing burn's `landing`). `None` if that prediction fails or the rest
+/// point moves less than a millimetre (the drift cannot steer it).
+fn shift_per_drift(
+    p: &RocketParams,
+    landing: &LandingTuning,
+    x: &SVector<f64, N>,
+    rest: [f64; 2],
+    e: [f64; 2],
+) -> Option<f64> {
+    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let mut shifted = *x;
+    let (u, v, w) = rigid_body::to_body(x[3], x[4], x[5], x[6], vn + e[0], ve + e[1], vd);
+    (shifted[7], shifted[8], shifted[9]) = (u, v, w);
+    let moved = rest_point(p, landing, &shifted)?;
+    let shift = (moved[0] - rest[0]) * e[0] + (moved[1] - rest[1]) * e[1];
+    (shift > 1e-3).then_some(shift)
 }
 
-/// The unit vector along `v`, or `None` below 1e-9 of length.
-pub(super) fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    (n > 1e-9).then(|| v.map(|c| c / n))
-}
-
-/// The attitude with the engines along the velocity through the air, leaned by up to
-/// `max_lean` so that the air's force on the stage gives the horizontal acceleration
-/// `wanted` (north, east). Falling engines first, the air pushes the stage away from
-/// where its nose leans, so the nose leans away from `wanted`; the lean asked for is
-/// |wanted| / `lift` (m/s² per rad), bounded.
+/// The attitude with the engines along the velocity through the air, the nose leaned by
+/// `lean` (rad) towards the horizontal unit vector `towards` ([`lean_for`] chooses it).
+/// The present attitude below 1 m/s through the air.
 pub(super) fn against_the_air(
     x: &SVector<f64, N>,
     p: &RocketParams,
-    wanted: (f64, f64),
-    lift: f64,
-    max_lean: f64,
+    towards: (f64, f64),
+    lean: f64,
 ) -> [f64; 4] {
     let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
     let air = [vn - p.wind_n, ve - p.wind_e, vd];
     if (air[0] * air[0] + air[1] * air[1] + air[2] * air[2]).sqrt() < 1.0 {
         return [x[3], x[4], x[5], x[6]];
     }
-    let against = air.map(|v| -v);
-    let Some(mut nose) = unit(against) else {
-        return [x[3], x[4], x[5], x[6]];
-    };
-    let size = wanted.0.hypot(wanted.1);
-    if size > 1e-9 && lift > 0.0 {
-        let lean = (size / lift).min(max_lean).tan();
-        nose[0] -= lean * wanted.0 / size;
-        nose[1] -= lean * wanted.1 / size;
-        nose = unit(nose).unwrap_or(nose);
+    match unit(air.map(|v| -v)).and_then(|against| leaned(against, towards, lean)) {
+        Some(nose) => pointing(x, nose),
+        None => [x[3], x[4], x[5], x[6]],
     }
-    pointing(x, nose)
 }
 
 /// The entry burn's target velocity: `speed` at `angle` below the horizon, along the
@@ -125,18 +94,24 @@ pub(super) fn entry_velocity(x: &SVector<f64, N>, speed: f64, angle: f64) -> [f6
 }
 
 /// The entry burn cuts off once the stage would come to rest at or short of the pad
-/// no faster than this many times the re-entry speed ...
-pub const CUT_OFF_FASTEST: f64 = 1.25;
+/// no faster than this many times the re-entry speed (1,200 m/s at the nominal 800 m/s:
+/// the thesis's own re-entry speed) ...
+///
+/// At 1.25 a stage with 18 % more drag than the model was cut at the bound, 1,000 m/s,
+/// and came down 855 m short; at 0.75 one with 12 % less drag was cut at 600 m/s and
+/// came down 370 m long.
+pub const CUT_OFF_FASTEST: f64 = 1.5;
 /// ... and at this many times it whatever the prediction says.
-pub const CUT_OFF_SLOWEST: f64 = 0.75;
+pub const CUT_OFF_SLOWEST: f64 = 0.5;
 
 /// How many times over the entry burn asks for the velocity across the track that the
 /// predicted miss across needs: FLOP holds the thrust within a few mrad of its target,
-/// and the correction is a few mrad of it. Measured on a 50 km/h crosswind (miss 504 m
-/// asked once, 362 m three times, 221 m ten times, 313 m thirty times, overshooting) and
-/// on 100 descents of the campaign (median miss 266, 230, 192, 192 m); measured with the
-/// tilt limit round-tripped through degrees, a round-off that moves these by a few
-/// metres (the release's crosswind miss is 225 m).
+/// and the correction is a few mrad of it. Measured before the descent steered by the
+/// prediction, on a 50 km/h crosswind (miss 504 m asked once, 362 m three times, 221 m
+/// ten times, 313 m thirty times, overshooting) and on 100 descents of the campaign
+/// (median miss 266, 230, 192, 192 m). The integral ([`CROSS_INTEGRAL_TIME`]) now takes
+/// off what the gain leaves; 20 and 40 times over, without it, left the rest point
+/// further off across when the descent began (530 m and 515 m against 374 m).
 pub const CROSS_GAIN: f64 = 10.0;
 
 /// The entry burn's aim, predictor-corrector: where the stage would come to rest were
@@ -151,21 +126,71 @@ pub(super) struct EntryAim {
     /// brakes the range), the speed no more than [`CUT_OFF_FASTEST`] times the re-entry
     /// speed, or the speed is down to [`CUT_OFF_SLOWEST`] times it.
     pub cut: bool,
+    /// The velocity across the track (m/s, to the left of the heading) that would bring
+    /// the rest point onto the pad asked once: the miss across over the shift per m/s.
+    pub asked_across: f64,
+}
+
+/// The time (s) over which the entry burn's velocity across the track grows by what the
+/// prediction asks for once (the integral of the corrector): asked [`CROSS_GAIN`] times
+/// over alone, the velocity across held the rest point 110-250 m off in a 50 km/h
+/// crosswind (FLOP holds the thrust a few mrad off its target), which the descent then
+/// took off at the cost of the range (46 m off at touchdown). With 0.5 s both 50 km/h
+/// crosswinds land 18-19 m off. Without the integral, 180 of the 200 descents land
+/// within the limits (worst miss 299 m); with it 184 (118 m). With 1 s, measured
+/// before the landing burn's reach bound, the count was the same, and a 70 km/h
+/// crosswind came down 165 m off instead of 71 m.
+pub const CROSS_INTEGRAL_TIME: f64 = 0.5;
+
+/// The entry burn's corrector across the track: the integral of the velocity across that
+/// the predictions ask for.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct EntryCorrector {
+    /// The velocity across the track added so far (m/s, to the left of the heading).
+    integral: f64,
+    /// The last period's time.
+    last: Option<f64>,
+}
+
+impl EntryCorrector {
+    /// The entry burn's aim at time `t` ([`aim_entry_burn`] with the integral so far),
+    /// the integral then moved by what this period's prediction asks for.
+    pub fn aim(
+        &mut self,
+        t: f64,
+        p: &RocketParams,
+        landing: &LandingTuning,
+        x: &SVector<f64, N>,
+        speed: f64,
+        angle: f64,
+    ) -> Option<EntryAim> {
+        let aim = aim_entry_burn(p, landing, x, speed, angle, self.integral);
+        if let (Some(aim), Some(last)) = (aim, self.last) {
+            let most = 0.25 * speed;
+            self.integral = (self.integral
+                + aim.asked_across * (t - last).max(0.0) / CROSS_INTEGRAL_TIME)
+                .clamp(-most, most);
+        }
+        self.last = Some(t);
+        aim
+    }
 }
 
 /// The entry burn's aim at `x` on the descent's model `p` and the landing burn's
 /// `landing` guidance, the burn steered towards `speed` at `angle` below the horizon
 /// (see [`EntryAim`]). The velocity across the track still to be gained is the miss
 /// across over the rest point's shift per m/s across (a second prediction with 1 m/s
-/// added across), asked [`CROSS_GAIN`] times over and at most a quarter of `speed`.
-/// `None` when a prediction fails, the
-/// stage does not fly horizontally or the velocity cannot move the rest point.
+/// added across), asked [`CROSS_GAIN`] times over, plus `integral` (m/s, the
+/// corrector's, [`EntryCorrector`]), at most a quarter of `speed`. `None` when a
+/// prediction fails, the stage does not fly horizontally or the velocity cannot move
+/// the rest point.
 pub(super) fn aim_entry_burn(
     p: &RocketParams,
     landing: &LandingTuning,
     x: &SVector<f64, N>,
     speed: f64,
     angle: f64,
+    integral: f64,
 ) -> Option<EntryAim> {
     let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
     let h = vn.hypot(ve);
@@ -175,20 +200,14 @@ pub(super) fn aim_entry_burn(
     let along = [vn / h, ve / h];
     let across = [-along[1], along[0]];
     let rest = rest_point(p, landing, x)?;
-    let mut shifted = *x;
-    let (u, v, w) = rigid_body::to_body(x[3], x[4], x[5], x[6], vn + across[0], ve + across[1], vd);
-    (shifted[7], shifted[8], shifted[9]) = (u, v, w);
-    let moved = rest_point(p, landing, &shifted)?;
-    let shift = (moved[0] - rest[0]) * across[0] + (moved[1] - rest[1]) * across[1];
-    if !(shift > 1e-3) {
-        return None;
-    }
+    let shift = shift_per_drift(p, landing, x, rest, across)?;
     let miss_across = rest[0] * across[0] + rest[1] * across[1];
     let miss_along = rest[0] * along[0] + rest[1] * along[1];
     // At most a quarter of the re-entry speed across (14° off the nominal v_T): a
     // prediction whose rest point hardly moves across asks for no more.
     let most = 0.25 * speed;
-    let gain = (-CROSS_GAIN * miss_across / shift).clamp(-most, most);
+    let asked_across = -miss_across / shift;
+    let gain = (CROSS_GAIN * asked_across + integral).clamp(-most, most);
     let nominal = entry_velocity(x, speed, angle);
     let now = (h * h + vd * vd).sqrt();
     Some(EntryAim {
@@ -199,5 +218,6 @@ pub(super) fn aim_entry_burn(
         ],
         cut: (miss_along <= 0.0 && now <= CUT_OFF_FASTEST * speed)
             || now <= CUT_OFF_SLOWEST * speed,
+        asked_across,
     })
 }
