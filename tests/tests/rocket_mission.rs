@@ -32,10 +32,10 @@ fn pitch(x: &SVector<f64, N>) -> f64 {
 
 /// The nominal flight (calm): the phases enter in order, each when its condition holds
 /// (measured: the flip ends at 28.05 s within 2° of 180° and 0.5°/s; the entry burn
-/// lights at 50 km and 2,938 m/s and is cut off on its prediction at 804 m/s; the
-/// descent begins at 19.4 km; the landing burn lights at 2.4 km and 296 m/s), and the
-/// stage lands within the limits (measured 1.29 m/s down, 0.01 m/s across, 0.00° of
-/// tilt, 1.6 m from the pad, 35.90 t of propellant used), its quaternion within 1e-10
+/// lights at 50 km and 2,938 m/s and is cut off on its prediction at 794 m/s; the
+/// descent begins at 19.3 km; the landing burn lights at 2.4 km and 292 m/s), and the
+/// stage lands within the limits (measured 1.62 m/s down, 0.01 m/s across, 0.00° of
+/// tilt, 0.1 m from the pad, 35.94 t of propellant used), its quaternion within 1e-10
 /// of the unit sphere all the way.
 #[test]
 fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
@@ -94,12 +94,14 @@ fn the_nominal_descent_flies_its_five_phases_in_order_and_lands() {
 
 /// Wind at every height (the thesis: 50-70 km/h handled "with some misalignment of
 /// the final landing spot", stronger winds fail): a 50 km/h wind from any side lands the
-/// stage within the limits, 10.8-18.7 m from the pad (before the descent steered by the
+/// stage within the limits, 10.8-19.0 m from the pad (before the descent steered by the
 /// prediction: 101 m past it in the tailwind, 225 m off in the crosswind). From 70
 /// km/h the stage touches down drifting at 1.6 m/s, and at 90 km/h 2.9-3.0 m/s, over
 /// the 1 m/s limit: the upright stage's cross-flow in the last metres, where the tilt
-/// fades out. Unaimed (`Aiming::StopPoint`) the tailwind lands it 427 m past the pad.
-/// The aimed burn reaches a pad moved by 500 m in calm (1.0 m off; unaimed 250 m).
+/// fades out. Unaimed (`Aiming::StopPoint`) the tailwind lands it 424 m past the pad.
+/// The aimed burn reaches a pad moved by 500 m in calm (1.0 m off; unaimed 248 m). The
+/// 70-90 km/h assertions pin the boundary the issue asks to reproduce: a controller that
+/// takes the drift off there should change them.
 #[test]
 fn a_50_km_per_h_wind_from_any_side_lands_the_stage_within_the_limits() {
     for (wind, miss) in [
@@ -136,7 +138,7 @@ fn a_50_km_per_h_wind_from_any_side_lands_the_stage_within_the_limits() {
     mission.wind = (50.0 / 3.6, 0.0);
     mission.tuning.aiming = Aiming::StopPoint;
     let touchdown = fly(&mission).unwrap().touchdown.expect("touches down");
-    assert!((touchdown.miss - 426.8).abs() < 20.0, "{}", touchdown.miss);
+    assert!((touchdown.miss - 424.0).abs() < 20.0, "{}", touchdown.miss);
 
     let mut moved = Mission::nominal();
     moved.downrange -= 500.0;
@@ -145,7 +147,7 @@ fn a_50_km_per_h_wind_from_any_side_lands_the_stage_within_the_limits() {
     assert!(touchdown.miss < 5.0, "{}", touchdown.miss);
     moved.tuning.aiming = Aiming::StopPoint;
     let touchdown = fly(&moved).unwrap().touchdown.expect("touches down");
-    assert!((touchdown.miss - 249.6).abs() < 5.0, "{}", touchdown.miss);
+    assert!((touchdown.miss - 248.4).abs() < 5.0, "{}", touchdown.miss);
 }
 
 /// Flies `mission` and checks that its entry burn was cut off within 5 m/s of `speed`
@@ -170,7 +172,7 @@ fn aimed_cut(mission: &Mission, speed: f64, miss: f64) -> Touchdown {
 /// re-entry speed. With the pad 5 km short of where the unaimed calm flight comes down,
 /// the unaimed stage lands softly 4.75 km past it; the aimed one brakes to 479 m/s and
 /// lands within the limits, 2.9 m off. With the pad 5 km further on it cuts off at its
-/// fastest (1,200 m/s) and lands softly 713 m short of it (the unaimed 4.71 km); from 1
+/// fastest (1,200 m/s) and lands softly 712 m short of it (the unaimed 4.71 km); from 1
 /// km short to 1 km further on it lands within the limits (0.2-2.1 m off).
 #[test]
 fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
@@ -178,7 +180,7 @@ fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
     short.downrange -= 5000.0;
     short.tuning.aiming = Aiming::StopPoint;
     let unaimed = fly(&short).unwrap().touchdown.expect("touches down");
-    assert!((unaimed.miss - 4749.6).abs() < 20.0, "{unaimed:?}");
+    assert!((unaimed.miss - 4748.4).abs() < 20.0, "{unaimed:?}");
     short.tuning.aiming = Aiming::Predicted;
     let touchdown = aimed_cut(&short, 479.1, 2.9);
     assert!(touchdown.within(&LIMITS), "{touchdown:?}");
@@ -202,7 +204,7 @@ fn the_aimed_entry_burn_cuts_off_on_its_prediction() {
 
 /// The thesis's re-entry speed, 1,200 m/s, with the pad 3 km further on: the aimed burn
 /// is cut off near it (1,267 m/s at 21.7 km), and the stage lands within the limits,
-/// 27 m off (before the descent steered by the prediction: softly, 123 m off; with the
+/// 27.3 m off (before the descent steered by the prediction: softly, 123 m off; with the
 /// approach speed raised and the tilt not bounded by the thrust, at 6.5 m/s down).
 #[test]
 fn a_re_entry_at_the_thesis_1200_m_per_s_lands_within_the_limits() {
@@ -284,6 +286,13 @@ fn bad_missions_are_refused() {
     let mut tuned = Mission::nominal();
     tuned.tuning.dtau = 0.0;
     assert!(fly(&tuned).is_err());
+    // The descent's lean table steps by 1°, to 45° at most.
+    for lean in [0.5f64, 46.0] {
+        let mut leaned = Mission::nominal();
+        leaned.tuning.max_lean = lean.to_radians();
+        let refused = fly(&leaned).unwrap_err().to_string();
+        assert!(refused.contains("1-45°"), "{refused}");
+    }
     // A landing tilt of a right angle would turn the tilt's bound, (g + a_ref) tan θ,
     // negative.
     let mut tilted = Mission::nominal();
@@ -311,8 +320,8 @@ fn a_crosswind_does_not_keep_the_flip_from_ending() {
     assert!(worst_roll < 1e-3, "{worst_roll}");
 }
 
-/// The first 24 runs' counts, measured (of all 200: 24 within the limits and 200 soft
-/// unaimed, 184 and 200 aimed; `cargo run --release -p models --example
+/// The first 24 runs' counts, measured (of all 200: 25 within the limits and 200 soft
+/// unaimed, 189 and 199 aimed; `cargo run --release -p models --example
 /// rocket_mission`).
 const LANDED_UNAIMED: usize = 1;
 const SOFT_UNAIMED: usize = 24;
@@ -324,9 +333,10 @@ const WORST_MISS_AIMED: f64 = 60.0;
 /// A seeded campaign of whole descents (`rocket::campaign::descent_campaign`: a wind of
 /// 0-50 km/h from any direction at every height, the dry mass ±5 %, the drag ±20 %, the
 /// thrust ±3 %), the entry burn unaimed and aimed. Of 200 (`cargo run --release -p models
-/// --example rocket_mission`): unaimed, 24 within the limits and 176 soft off the pad
-/// (median miss 712 m); aimed, 184 within the limits (92 %) and 16 soft off the pad
-/// (median miss of all 13 m, worst 118 m). Before the descent steered by the prediction,
+/// --example rocket_mission`): unaimed, 25 within the limits and 175 soft off the pad
+/// (median miss 705 m); aimed, 189 within the limits (94.5 %), 10 soft off the pad and 1
+/// not soft (it stopped 3 m over the ground, climbed away and ran dry; median miss of all
+/// 10.5 m). Before the descent steered by the prediction,
 /// aimed: 8 within, 191 soft off the pad (median 203 m), 1 not soft.
 #[test]
 fn a_campaign_of_24_descents() {

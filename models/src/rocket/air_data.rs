@@ -5,7 +5,7 @@
 //! drag of a lean and of the fins' trim), so that the predictions fly the stage's air,
 //! not the model's. The drag coefficients ±20 % and the dry mass ±5 % of the campaign
 //! moved its misses by hundreds of metres: without the ratio, 79 of its 200 descents
-//! land within the limits (median miss 106 m), with it 184 (13 m). The coast above the
+//! land within the limits (median miss 106 m), with it 189 (10.5 m). The coast above the
 //! entry burn measures it: in the campaign's first descent (the base's coefficient
 //! −18 %, the dry mass +2 %: a ratio of 0.847) it reads 0.856 at 61 km and 0.847 when
 //! the entry burn lights.
@@ -14,7 +14,7 @@ use flop_runtime::SVector;
 
 use super::ignition::drag_area;
 use super::N;
-use crate::rigid_bodies::{rigid_body, RocketParams};
+use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
 /// The estimate's time constant (s).
 const SETTLING: f64 = 5.0;
@@ -48,6 +48,10 @@ impl DragRatio {
     /// few per cent, would be read as drag: such a period only restarts the
     /// differencing).
     pub fn update(&mut self, t: f64, x: &SVector<f64, N>, p: &RocketParams, coasting: bool) {
+        if !coasting {
+            self.last = None;
+            return;
+        }
         let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
         let v = [vn, ve, vd];
         let last = self.last.replace((t, v));
@@ -55,7 +59,7 @@ impl DragRatio {
             return;
         };
         let dt = t - t0;
-        if !coasting || !(dt > 0.0) {
+        if !(dt > 0.0) {
             return;
         }
         let altitude = -x[2];
@@ -91,6 +95,14 @@ impl DragRatio {
         p.c_axial_nose *= self.ratio;
         p.fin_axial *= self.ratio;
         p
+    }
+
+    /// The plant `plant` with its drag scaled ([`DragRatio::scaled`]): the model the
+    /// descent's lean and the landing burn's guidance read, as the predictions do.
+    pub fn scaled_plant(&self, plant: &Rocket) -> Rocket {
+        let mut model = *plant;
+        model.params = self.scaled(&plant.params);
+        model
     }
 }
 
@@ -169,6 +181,28 @@ mod tests {
         // At 120 km the model's drag is under the floor.
         fall(&mut ratio, 120e3, [2000.0, 0.0, 100.0], 0.5, 200, true);
         assert_eq!(ratio.ratio, 1.0);
+        // Lit between two coasting stretches on one clock: the lit periods' thrust is not
+        // read as drag when the coast resumes.
+        let mut settled = DragRatio::default();
+        let mut v = fall(&mut settled, 12e3, [300.0, 0.0, 400.0], 0.8, 2000, true);
+        let before = settled.ratio;
+        for k in 2000..2020 {
+            let (p, x) = stage(12e3, v);
+            settled.update(k as f64 * 0.05, &x, &p, false);
+            // Three engines' braking, 60 m/s² against the fall.
+            v = fallen(&p, 12e3, v, 0.8, 0.05);
+            v[2] -= 60.0 * 0.05;
+        }
+        for k in 2020..2022 {
+            let (p, x) = stage(12e3, v);
+            settled.update(k as f64 * 0.05, &x, &p, true);
+            v = fallen(&p, 12e3, v, 0.8, 0.05);
+        }
+        assert!(
+            (settled.ratio - before).abs() < 1e-3,
+            "{before} to {}",
+            settled.ratio
+        );
         // A state that is not finite moves nothing.
         let (p, mut x) = stage(12e3, [300.0, 0.0, 400.0]);
         x[7] = f64::NAN;

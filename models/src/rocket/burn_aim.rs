@@ -8,8 +8,8 @@
 //! throttle's floor, a drag it does not know) leaves the stage where it leaves it. With
 //! the aim point moved by the prediction, the law is asked for what brings the predicted
 //! rest point onto the pad. Of the 200-descent campaign (`campaign::descent_campaign`,
-//! seed 0), 184 land within the limits with the aim point and 148 without (median miss
-//! 12.6 m against 25.1 m).
+//! seed 0), 189 land within the limits with the aim point and 159 without (median miss
+//! 10.5 m against 21.0 m).
 
 use flop_runtime::SVector;
 
@@ -33,8 +33,8 @@ pub const AIM_LIMIT: f64 = 200.0;
 /// The time (s) over which the attitude asked for goes from the stage's own at the
 /// ignition to the guidance's: at once, the jump (the descent's lean to the burn's 25°)
 /// swung the stage past 40° at full thrust, and the body's cross-flow then pushed it off
-/// its track. Without the slew, 171 of the 200 descents land within the limits; with
-/// 2 s, 184 (with 1 s, measured earlier, one fewer than 2 s).
+/// its track. Without the slew, 177 of the 200 descents land within the limits; with
+/// 2 s, 189 (with 1 s, measured earlier, one fewer than 2 s).
 pub const SLEW_TIME: f64 = 2.0;
 
 /// The landing burn's aim point and slew.
@@ -118,5 +118,43 @@ mod tests {
         // −a is a's attitude: the blend from it is the same.
         let minus = blend(a.map(|c| -c), b, 0.5);
         assert!(minus.iter().zip(&half).all(|(p, q)| (p - q).abs() < 1e-15));
+    }
+}
+
+#[cfg(test)]
+mod aim_tests {
+    use super::*;
+    use crate::rocket::landing::{self, Landing};
+
+    #[test]
+    fn the_aim_point_moves_against_the_predicted_miss_within_its_bound() {
+        // Lit 3 km short of the pad with no drift: the burn cannot reach it, and the aim
+        // point runs ahead to its bound and stops there.
+        let mut burn = Landing::nominal();
+        burn.offset = (-3000.0, 0.0);
+        let plant = landing::plant(&burn);
+        let x = landing::start(&burn);
+        let mut aim = BurnAim::default();
+        let up = [x[3], x[4], x[5], x[6]];
+        // At the ignition the attitude asked for is the stage's own.
+        let first = aim.attitude(0.0, &x, &plant, &burn.tuning, &plant.params);
+        assert!(
+            first.iter().zip(&up).all(|(a, b)| (a - b).abs() < 1e-12),
+            "{first:?}"
+        );
+        assert_eq!(aim.aim, (0.0, 0.0), "no time step yet");
+        for k in 1..200 {
+            aim.attitude(k as f64 * 0.05, &x, &plant, &burn.tuning, &plant.params);
+        }
+        assert!(aim.aim.0 > 0.0 && aim.aim.1.abs() < 1e-9, "{:?}", aim.aim);
+        assert!(
+            (aim.aim.0.hypot(aim.aim.1) - AIM_LIMIT).abs() < 1e-9,
+            "{:?}",
+            aim.aim
+        );
+        // Past the slew, the guidance's own attitude towards the aim point.
+        let late = aim.attitude(SLEW_TIME + 10.0, &x, &plant, &burn.tuning, &plant.params);
+        let guided = guided_attitude(&plant, &burn.tuning, &x, aim.aim);
+        assert!(late.iter().zip(&guided).all(|(a, b)| (a - b).abs() < 1e-12));
     }
 }

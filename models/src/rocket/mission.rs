@@ -50,9 +50,9 @@ pub use super::phases::{FLIP_TOLERANCE, PHASES, PHASE_ENGINES, PHASE_FINS, SETTL
 pub use super::steering::{CUT_OFF_FASTEST, CUT_OFF_SLOWEST};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
-/// How far short of the pad the nominal flight starts (m): where its calm flight comes
-/// down with the entry burn unaimed ([`Aiming::StopPoint`]), as a drone ship is placed on
-/// the predicted impact point.
+/// How far short of the pad the nominal flight starts (m): where its calm flight came
+/// down with the entry burn unaimed ([`Aiming::StopPoint`]) and the descent's earlier
+/// guidance, as a drone ship is placed on the predicted impact point.
 pub const NOMINAL_DOWNRANGE: f64 = 365.66e3;
 
 /// The landing burn's velocity weight in the whole descent (the landing-burn study's
@@ -63,11 +63,12 @@ pub const NOMINAL_DOWNRANGE: f64 = 365.66e3;
 /// 3 m/s limit at 1e-2 and 3 at 1e-1; aimed ([`Aiming::Predicted`]), 35 and 1.
 pub const LANDING_VELOCITY_WEIGHT: f64 = 1.0e-1;
 
-/// The landing burn's approach speed in the whole descent (m/s, `LandingTuning::
-/// approach_speed`; the landing-burn study keeps 10): the bound on the offset's pull,
+/// The landing burn's approach speed in the whole descent (m/s,
+/// `LandingTuning::approach_speed`; the landing-burn study keeps 10): the bound on the
+/// offset's pull,
 /// which with 10 m/s kept the law from closing on an aim point the prediction had moved
-/// ahead (`burn_aim.rs`): of the 200-descent campaign, 140 land within the limits with
-/// 10 m/s and 184 with 60 m/s (before the pull's reach bound in `guidance.rs`, 40 m/s
+/// ahead (`burn_aim.rs`): of the 200-descent campaign, 150 land within the limits with
+/// 10 m/s and 189 with 60 m/s (before the pull's reach bound in `guidance.rs`, 40 m/s
 /// landed 11 fewer than 60 and 80 m/s one fewer).
 pub const LANDING_APPROACH_SPEED: f64 = 60.0;
 
@@ -131,7 +132,7 @@ pub struct MissionTuning {
     /// The descent's guidance time τ (s): it steers the predicted rest point R onto the
     /// pad as Ṙ = −R/τ (`steering::descent_guidance`).
     pub guidance_time: f64,
-    /// The largest lean from the air's velocity the descent asks for (rad, at most 45°);
+    /// The largest lean from the air's velocity the descent asks for (rad, 1-45°);
     /// the lean itself is the smallest that gives the acceleration asked for, or the one
     /// that gives the most (`lean.rs`: 4-6° in the nominal flight).
     pub max_lean: f64,
@@ -160,11 +161,11 @@ impl Mission {
     /// The thesis's flight: 100 km, 10,000 km/h level towards north, pitched 45°; the
     /// entry burn from 50 km to about 800 m/s, steered towards 60° below the horizon and
     /// cut off on its prediction ([`Aiming::Predicted`]; the thesis's descent starts at
-    /// 1,200 m/s, from which the stage lands softly but, with the pad 3 km further on,
-    /// 123 m off (`docs/models/rocket.md`); 800 m/s is kept as a Falcon 9's entry burn
+    /// 1,200 m/s, from which the stage, with the pad 3 km further on, lands within the
+    /// limits 27 m off (`docs/models/rocket.md`); 800 m/s is kept as a Falcon 9's entry burn
     /// brakes from about 1.4 km/s to 0.75 km/s between 62 and 36 km, webcast telemetry,
     /// and the pad's placement is this flight's); 40 t of
-    /// propellant; the pad where the unaimed calm flight comes down,
+    /// propellant; the pad where the unaimed calm flight came down,
     /// [`NOMINAL_DOWNRANGE`]; the landing burn guided by the time-to-go law, leaning up
     /// to 25°, its velocity weighted [`LANDING_VELOCITY_WEIGHT`].
     pub fn nominal() -> Mission {
@@ -197,7 +198,7 @@ impl Mission {
     /// re-entry speed of 300-2,000 m/s at 0-90° below the horizon; propellant of 0-60 t;
     /// a downrange distance within 2,000 km; a horizon of 0-1,800 s;
     /// the landing's checks on the rest; the tuning's weights ≥ 0, its Δτ, guidance time
-    /// and lean > 0, the lean at most 45°.
+    /// and lean > 0, the lean 1-45°.
     pub fn check(&self) -> Result<(), LandingError> {
         let bad = |what: String| Err(LandingError::Bad(what));
         let all = [
@@ -269,9 +270,9 @@ impl Mission {
                  time and lean finite and > 0: {t:?}"
             ));
         }
-        if t.max_lean > 45f64.to_radians() {
+        if !(1f64.to_radians()..=45f64.to_radians()).contains(&t.max_lean) {
             return bad(format!(
-                "the descent's largest lean must be at most 45°, got {:.1}°",
+                "the descent's largest lean must be 1-45° (its table's step is 1°), got {:.2}°",
                 t.max_lean.to_degrees()
             ));
         }
@@ -394,10 +395,10 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         .map_err(refused)?;
     // The entry burn's predictions fly the descent's model (its fins, its landing
     // schedule).
-    let t = &mission.tuning;
+    let tuning = &mission.tuning;
     let mut targets = Targets::new(
-        (t.guidance_time, t.max_lean),
-        t.aiming,
+        (tuning.guidance_time, tuning.max_lean),
+        tuning.aiming,
         (mission.entry_speed, mission.entry_angle),
         mission.landing.clone(),
         phase_params(mission, 3),

@@ -44,8 +44,8 @@ const TURN_STEP: f64 = 0.05;
 /// turns from 25° off the flow to within a degree of it in about 1.5 s (measured on
 /// the calm flight). 0.3 s and 0.5 s put the prediction at the cut within 50 m of the
 /// one after the turn; 0.4 s gave the campaign's best (0.5 s: one run fewer, measured
-/// earlier). Without the turn, 178 of the 200 descents land within the limits; with it
-/// 184.
+/// earlier). Without the turn, 179 of the 200 descents land within the limits; with it
+/// 189.
 pub(super) const TURN_TIME: f64 = 0.4;
 /// The turn is flown for this many time constants (the nose then within 0.25 % of the
 /// flow's direction).
@@ -199,15 +199,18 @@ fn landing_burn(
         // The schedule's speed at this height, and the fall's wanted rate of change.
         let scheduled = (v_touch * v_touch + 2.0 * a_ref * base).sqrt();
         let wanted = -a_ref * fall / scheduled - SCHEDULE_PULL * (fall - scheduled);
-        // The thrust (per unit mass) whose vertical part gives it with the air's.
-        let mass = p.m_dry + s.fuel;
-        let (_, p_ratio) = rigid_body::atmosphere(-s.r[2]);
-        let most = p.thrust_vac - (p.thrust_vac - p.thrust_sl) * p_ratio;
-        let thrust = ((air[2] - wanted) / cos).clamp(MIN_THROTTLE * most / mass, most / mass);
+        // The thrust (per unit mass) whose vertical part gives it with the air's, within
+        // the throttle's range.
+        let most = state.thrust;
+        if !most.is_finite() {
+            return [f64::NAN; 2];
+        }
+        let thrust = ((air[2] - wanted) / cos).clamp(MIN_THROTTLE * most, most);
         let a = [0, 1, 2].map(|i| air[i] + thrust * nose[i]);
         s.r = [0, 1, 2].map(|i| s.r[i] + LANDING_STEP * (s.v[i] + 0.5 * LANDING_STEP * a[i]));
         s.v = [0, 1, 2].map(|i| s.v[i] + LANDING_STEP * a[i]);
-        s.fuel -= LANDING_STEP * thrust * mass / most * p.thrust_vac / (p.g0 * p.isp_vac);
+        s.fuel -=
+            LANDING_STEP * LANDING_ENGINES * thrust / most * p.thrust_vac / (p.g0 * p.isp_vac);
         t += LANDING_STEP;
     }
 }
@@ -292,7 +295,13 @@ pub(super) fn burn_rest_point(
         v: [vn, ve, vd],
         fuel: x[13],
     };
-    if !s.r.iter().chain(&s.v).all(|c| c.is_finite()) {
+    if !s
+        .r
+        .iter()
+        .chain(&s.v)
+        .chain([&s.fuel])
+        .all(|c| c.is_finite())
+    {
         return None;
     }
     let point = landing_burn(p, landing, ignition::drag_area(p), &s, aim);

@@ -60,7 +60,7 @@ fn shift_per_drift(
 }
 
 /// The attitude with the engines along the velocity through the air, the nose leaned by
-/// `lean` (rad) towards the horizontal unit vector `towards` ([`lean_for`] chooses it).
+/// `lean` (rad) towards the horizontal unit vector `towards` ([`lean_for`](super::lean::lean_for) chooses it).
 /// The present attitude below 1 m/s through the air.
 pub(super) fn against_the_air(
     x: &SVector<f64, N>,
@@ -126,7 +126,7 @@ pub(super) struct EntryAim {
     /// brakes the range), the speed no more than [`CUT_OFF_FASTEST`] times the re-entry
     /// speed, or the speed is down to [`CUT_OFF_SLOWEST`] times it.
     pub cut: bool,
-    /// The velocity across the track (m/s, to the left of the heading) that would bring
+    /// The velocity across the track (m/s, to the right of the heading) that would bring
     /// the rest point onto the pad asked once: the miss across over the shift per m/s.
     pub asked_across: f64,
 }
@@ -136,8 +136,8 @@ pub(super) struct EntryAim {
 /// over alone, the velocity across held the rest point 110-250 m off in a 50 km/h
 /// crosswind (FLOP holds the thrust a few mrad off its target), which the descent then
 /// took off at the cost of the range (46 m off at touchdown). With 0.5 s both 50 km/h
-/// crosswinds land 18-19 m off. Without the integral, 180 of the 200 descents land
-/// within the limits (worst miss 299 m); with it 184 (118 m). With 1 s, measured
+/// crosswinds land 18-19 m off. Without the integral, 186 of the 200 descents land
+/// within the limits (worst miss 320 m); with it 189. With 1 s, measured
 /// before the landing burn's reach bound, the count was the same, and a 70 km/h
 /// crosswind came down 165 m off instead of 71 m.
 pub const CROSS_INTEGRAL_TIME: f64 = 0.5;
@@ -146,7 +146,7 @@ pub const CROSS_INTEGRAL_TIME: f64 = 0.5;
 /// the predictions ask for.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(super) struct EntryCorrector {
-    /// The velocity across the track added so far (m/s, to the left of the heading).
+    /// The velocity across the track added so far (m/s, to the right of the heading).
     integral: f64,
     /// The last period's time.
     last: Option<f64>,
@@ -166,10 +166,16 @@ impl EntryCorrector {
     ) -> Option<EntryAim> {
         let aim = aim_entry_burn(p, landing, x, speed, angle, self.integral);
         if let (Some(aim), Some(last)) = (aim, self.last) {
+            // Not while the velocity across is at its bound and the ask pushes it further
+            // (the integral would wind up to the bound and be slow to come back).
             let most = 0.25 * speed;
-            self.integral = (self.integral
-                + aim.asked_across * (t - last).max(0.0) / CROSS_INTEGRAL_TIME)
-                .clamp(-most, most);
+            let asked = CROSS_GAIN * aim.asked_across + self.integral;
+            let wound = asked.abs() >= most && asked.signum() == aim.asked_across.signum();
+            if !wound {
+                self.integral = (self.integral
+                    + aim.asked_across * (t - last).max(0.0) / CROSS_INTEGRAL_TIME)
+                    .clamp(-most, most);
+            }
         }
         self.last = Some(t);
         aim
@@ -220,4 +226,67 @@ pub(super) fn aim_entry_burn(
             || now <= CUT_OFF_SLOWEST * speed,
         asked_across,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rocket::landing::{self, Landing};
+    use crate::rocket::pitched;
+
+    /// The descent's model in a 50 km/h wind from the west, and the stage 100 km short
+    /// of the pad at 40 km, flying north at 1,500 m/s and falling at 600 m/s, its
+    /// engines forward.
+    fn braking() -> (RocketParams, LandingTuning, SVector<f64, N>) {
+        let mut burn = Landing::nominal();
+        burn.wind = (0.0, 13.9);
+        let mut p = landing::plant(&burn).params;
+        (p.engines, p.fins) = (0.0, 1.0);
+        let q = pitched(std::f64::consts::PI);
+        let mut x = SVector::<f64, N>::zeros();
+        (x[0], x[2]) = (-100e3, -40e3);
+        (x[3], x[4], x[5], x[6]) = (q[0], q[1], q[2], q[3]);
+        let (u, v, w) = rigid_body::to_body(q[0], q[1], q[2], q[3], 1500.0, 0.0, 600.0);
+        (x[7], x[8], x[9], x[13]) = (u, v, w, 20e3);
+        (p, burn.tuning, x)
+    }
+
+    #[test]
+    fn the_corrector_integrates_what_is_asked_across_and_stops_at_its_bound() {
+        let (p, landing, x) = braking();
+        let (speed, angle) = (800.0, 60f64.to_radians());
+        let mut corrector = EntryCorrector::default();
+        // The first period has no time step: nothing is integrated.
+        let first = corrector
+            .aim(0.0, &p, &landing, &x, speed, angle)
+            .expect("aims");
+        assert_eq!(corrector.integral, 0.0);
+        // The wind carries the rest point east: the burn asks to go west of the heading.
+        assert!(first.asked_across < 0.0, "{first:?}");
+        let second = corrector
+            .aim(0.05, &p, &landing, &x, speed, angle)
+            .expect("aims");
+        let step = first.asked_across * 0.05 / CROSS_INTEGRAL_TIME;
+        assert!(
+            (corrector.integral - step).abs() < 1e-12,
+            "{}",
+            corrector.integral
+        );
+        // Held on the same state, the integral grows until the velocity across reaches
+        // a quarter of the re-entry speed, and no further.
+        for k in 2..2000 {
+            corrector.aim(k as f64 * 0.05, &p, &landing, &x, speed, angle);
+        }
+        let most = 0.25 * speed;
+        let total = CROSS_GAIN * second.asked_across + corrector.integral;
+        assert!(
+            total.abs() >= most && total.abs() <= most + step.abs() + 1e-9,
+            "{total} against {most}"
+        );
+        let target = corrector
+            .aim(100.0, &p, &landing, &x, speed, angle)
+            .expect("aims")
+            .target;
+        assert!(target.iter().all(|c| c.is_finite()), "{target:?}");
+    }
 }

@@ -101,6 +101,8 @@ impl Targets {
         // The drag the flight has met, in the coast and the descent (the engines off).
         self.drag.update(t, x, &self.descent, k == 1 || k == 3);
         let known = self.drag.scaled(&self.descent);
+        // The controller's plant with the measured drag, for the lean and the guidance.
+        let model = self.drag.scaled_plant(plant);
         let (speed, angle) = self.entry;
         let mut entry = None;
         let q = match k {
@@ -128,10 +130,10 @@ impl Targets {
                 let (tau, max_lean) = self.guidance;
                 let wanted = descent_guidance(&known, &self.landing, x, tau).unwrap_or((0.0, 0.0));
                 let size = wanted.0.hypot(wanted.1).max(1e-12);
-                let lean = lean_for(plant, x, wanted, FIN_LIMIT, max_lean);
+                let lean = lean_for(&model, x, wanted, FIN_LIMIT, max_lean);
                 against_the_air(x, p, (wanted.0 / size, wanted.1 / size), lean)
             }
-            _ => self.burn.attitude(t, x, plant, &self.landing, &known),
+            _ => self.burn.attitude(t, x, &model, &self.landing, &known),
         };
         Some((q, entry))
     }
