@@ -12,7 +12,7 @@
 
 use flop_runtime::SVector;
 
-use super::ignition::drag_area;
+use super::ignition::{drag_area, gravity};
 use super::N;
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
@@ -64,7 +64,7 @@ impl DragRatio {
         }
         let altitude = -x[2];
         let (rho, _) = rigid_body::atmosphere(altitude);
-        let g = p.g0 * (p.r_earth / (p.r_earth + altitude)).powi(2);
+        let g = gravity(p, altitude);
         let air = [vn - p.wind_n, ve - p.wind_e, vd];
         let speed = (air[0] * air[0] + air[1] * air[1] + air[2] * air[2]).sqrt();
         let mass = p.m_dry + x[13].max(0.0);
@@ -130,7 +130,7 @@ mod tests {
     /// model's drag (explicit Euler: the estimate reads the same difference).
     fn fallen(p: &RocketParams, altitude: f64, v: [f64; 3], ratio: f64, dt: f64) -> [f64; 3] {
         let (rho, _) = rigid_body::atmosphere(altitude);
-        let g = p.g0 * (p.r_earth / (p.r_earth + altitude)).powi(2);
+        let g = gravity(p, altitude);
         let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         let k = ratio * 0.5 * rho * drag_area(p) * speed / (p.m_dry + 8000.0);
         [

@@ -16,6 +16,12 @@ pub(super) fn drag_area(p: &RocketParams) -> f64 {
     p.c_axial_base * area + 4.0 * p.fins * p.fin_area * p.fin_axial
 }
 
+/// Gravity (m/s²) at `altitude` over the model `p`'s surface, falling as (R/(R+h))²: the
+/// point mass's of the predictions and the drag ratio's.
+pub(super) fn gravity(p: &RocketParams, altitude: f64) -> f64 {
+    p.g0 * (p.r_earth / (p.r_earth + altitude)).powi(2)
+}
+
 /// The speed at which the landing burn lights at its highest, with propellant `fuel`:
 /// [`IGNITION_CEILING`] times the terminal speed at sea level, engines first, with the
 /// grid fins' drag if they are deployed.

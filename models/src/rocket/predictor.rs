@@ -29,7 +29,7 @@
 
 use super::attitude::unit;
 use super::guidance::{landing_acceleration, thrust_acceleration, BurnState};
-use super::ignition;
+use super::ignition::{self, gravity};
 use super::landing::{base_height, LandingTuning, MIN_THROTTLE};
 use super::phases::PHASE_ENGINES;
 use super::N;
@@ -66,18 +66,13 @@ struct Mass {
     fuel: f64,
 }
 
-/// Gravity (m/s²) at `altitude`, falling as (R/(R+h))².
-fn gravity(p: &RocketParams, altitude: f64) -> f64 {
-    p.g0 * (p.r_earth / (p.r_earth + altitude)).powi(2)
-}
-
 /// The acceleration (north, east, down) of `s` with the model `p`, its base's drag area
 /// `drag_area`.
 fn rates(p: &RocketParams, drag_area: f64, s: &Mass) -> [f64; 3] {
     let altitude = -s.r[2];
     let (rho, _) = rigid_body::atmosphere(altitude);
     let mass = p.m_dry + s.fuel.max(0.0);
-    let g = p.g0 * (p.r_earth / (p.r_earth + altitude)).powi(2);
+    let g = gravity(p, altitude);
     let air = [s.v[0] - p.wind_n, s.v[1] - p.wind_e, s.v[2]];
     let speed = (air[0] * air[0] + air[1] * air[1] + air[2] * air[2]).sqrt();
     let k = 0.5 * rho * drag_area * speed / mass;
@@ -95,7 +90,7 @@ fn leaned_body(p: &RocketParams, drag_area: f64, s: &Mass, nose: [f64; 3]) -> [f
     let altitude = -s.r[2];
     let (rho, _) = rigid_body::atmosphere(altitude);
     let mass = p.m_dry + s.fuel.max(0.0);
-    let g = p.g0 * (p.r_earth / (p.r_earth + altitude)).powi(2);
+    let g = gravity(p, altitude);
     let air = [s.v[0] - p.wind_n, s.v[1] - p.wind_e, s.v[2]];
     let axial = air[0] * nose[0] + air[1] * nose[1] + air[2] * nose[2];
     let cross = [0, 1, 2].map(|i| air[i] - axial * nose[i]);
