@@ -10,12 +10,12 @@
 
 use std::path::Path;
 
+use flop_studies::Output;
 use models::catamaran::baseline::LineOfSight;
 use models::catamaran::campaign::{campaign, MARGIN};
 use models::catamaran::flight::{run_with, Pilot};
 use models::catamaran::mission::{Mission, Outcome};
-use models::catamaran_cli::{path_svg, time_svgs};
-use models::output::write_atomic;
+use models::studies::catamaran::{stage_path, stage_time_plots};
 
 /// The figures of a run, printed.
 fn report(name: &str, mission: &Mission, outcome: &Outcome) {
@@ -115,17 +115,19 @@ fn main() -> Result<(), String> {
         return Ok(());
     };
     let dir = Path::new(&dir);
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let write = |name: &str, svg: String| write_atomic(&dir.join(name), svg.as_bytes());
+    let e = |e: flop_studies::StudyError| e.to_string();
+    let mut out = Output::new(dir.to_path_buf()).map_err(e)?;
     for (name, mission, flop, baseline) in &flown {
-        write(
+        stage_path(
+            &mut out,
             &format!("{name}_path.svg"),
-            path_svg(mission, &[("FLOP", flop), ("line of sight", baseline)])?,
-        )?;
+            mission,
+            &[("FLOP", flop), ("line of sight", baseline)],
+        )
+        .map_err(e)?;
     }
     let (_, _, thesis, _) = &flown[0];
-    let (speed, commands) = time_svgs(thesis)?;
-    write("mission_speed.svg", speed)?;
-    write("mission_commands.svg", commands)?;
+    stage_time_plots(&mut out, "mission", thesis).map_err(e)?;
+    out.commit().map_err(e)?;
     Ok(())
 }

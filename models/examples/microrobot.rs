@@ -7,14 +7,17 @@
 //! cargo run --release -p models --example microrobot -- docs/models/microrobot
 //! ```
 
-use std::path::Path;
-
+use flop_studies::Output;
 use models::microrobot::mission::{fly_mission, Mission, Outcome, Route};
 use models::microrobot::Design;
-use models::microrobot_cli::plots;
+use models::studies::microrobot::stage_plots;
 
 fn main() -> Result<(), String> {
-    let dir = std::env::args().nth(1);
+    let e = |e: flop_studies::StudyError| e.to_string();
+    let mut out = match std::env::args().nth(1) {
+        Some(dir) => Some(Output::new(dir.into()).map_err(e)?),
+        None => None,
+    };
     let runs = [
         (Design::Sfnu, Route::Waypoints1, "waypoints"),
         (Design::Sfnu, Route::Waypoints2, "waypoints_2"),
@@ -55,13 +58,13 @@ fn main() -> Result<(), String> {
             );
             // The docs show three runs behind the cameras.
             let plotted = ["waypoints", "sfnu_3d", "ssnd_3d"].contains(&name);
-            if let (Some(dir), true, true) = (&dir, camera, plotted) {
-                for (plot, svg) in plots(&mission, &outcome)? {
-                    let path = Path::new(dir).join(format!("{name}_{plot}.svg"));
-                    models::output::write_atomic(&path, svg.as_bytes())?;
-                }
+            if let (Some(out), true, true) = (&mut out, camera, plotted) {
+                stage_plots(out, name, &mission, &outcome).map_err(e)?;
             }
         }
     }
-    Ok(())
+    match out {
+        Some(out) => out.commit().map_err(e),
+        None => Ok(()),
+    }
 }

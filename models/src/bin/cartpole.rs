@@ -5,14 +5,63 @@
 //!
 //! Usage: `cartpole [--out DIR] [--runs N]` (defaults `out/cartpole`, 1000; `--help` says more).
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Parser;
 use models::say;
 
+use flop_runtime::Trajectory;
+use flop_studies::report::{report, Context};
+use flop_studies::{campaign, scenario, Output, Study};
 use models::cartpole::{Case, Law, Run};
-use models::cartpole_cli::{campaign, plots, report_campaign, table_header, table_row};
+use models::studies::cartpole::{stage_plots, table_header, table_row, CartPoleStudy, Controller};
+
+/// Writes the plots of `runs` into `dir` ([`stage_plots`]).
+fn plots(
+    dir: &Path,
+    prefix: &str,
+    title: &str,
+    runs: &[(&str, &Trajectory<4, 1>)],
+) -> Result<(), String> {
+    let mut out = Output::new(dir.to_path_buf()).map_err(|e| e.to_string())?;
+    stage_plots(&mut out, prefix, title, runs).map_err(|e| e.to_string())?;
+    out.commit().map_err(|e| e.to_string())
+}
+
+/// The campaign of `controller` round case 1, seed 0, into `dir/NAME_campaign/`: its
+/// figures printed, its CSV and histograms, and the scenario file the replay commands
+/// name.
+fn campaign_of(dir: &Path, controller: Controller, name: &str, runs: u64) -> Result<(), String> {
+    let e = |e: flop_studies::StudyError| e.to_string();
+    let study = CartPoleStudy;
+    let mut loaded = scenario::load(&study, Some("hanging"), None).map_err(e)?;
+    loaded.scenario.controller = controller;
+    let sub = dir.join(format!("{name}_campaign"));
+    let config = sub.join(format!("{name}.toml"));
+    loaded.config = Some(config.display().to_string());
+    let plan = study.campaign(&loaded.scenario)?;
+    let mut out = Output::new(sub).map_err(e)?;
+    out.add(
+        &format!("{name}.toml"),
+        scenario::print_config(&loaded).map_err(e)?.as_bytes(),
+    )
+    .map_err(e)?;
+    let start = std::time::Instant::now();
+    let records = campaign::fly(&study, &loaded, &plan, 0, 0..runs);
+    let cx = Context {
+        program: "flop",
+        study: "cartpole",
+        scenario: loaded.name,
+        config: loaded.config.as_deref(),
+        runs,
+        seed: 0,
+    };
+    report(&plan, &cx, &records, &mut out).map_err(e)?;
+    say!("{:.1} s wall clock", start.elapsed().as_secs_f64());
+    out.commit().map_err(e)
+}
 
 /// The cart-pole study's command line.
 #[derive(Parser)]
@@ -130,14 +179,9 @@ fn study() -> Result<(), String> {
         &[("FLOP", &tf), ("NMPC", &tn)],
     )?;
 
-    for (law, prefix) in [(Law::Flop, "flop_"), (Law::Energy, "energy_")] {
+    for (controller, name) in [(Controller::Flop, "flop"), (Controller::Energy, "energy")] {
         say!();
-        let bar = models::output::progress_bar(a.runs);
-        let start = std::time::Instant::now();
-        let r = campaign(&Run::case(law, Case::Hanging), a.runs, 0, &bar);
-        bar.finish_and_clear();
-        report_campaign(&r, law, 0, &a.dir, prefix)?;
-        say!("{:.1} s wall clock", start.elapsed().as_secs_f64());
+        campaign_of(&a.dir, controller, name, a.runs)?;
     }
     Ok(())
 }
@@ -145,11 +189,11 @@ fn study() -> Result<(), String> {
 fn main() -> ExitCode {
     // A failure to print (other than a closed stdout) did not stop the study or its
     // files: it is reported now.
-    let result = study().and_then(|()| models::output::stdout_error().map_or(Ok(()), Err));
+    let result = study().and_then(|()| flop_studies::output::stdout_error().map_or(Ok(()), Err));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            let _ = writeln!(std::io::stderr(), "error: {e}");
             ExitCode::FAILURE
         }
     }

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use models::say;
 
-use models::output::write_trajectory;
+use flop_studies::output::write_trajectory;
 use models::scalar::{self, ScalarTanh, Summary};
 
 /// The scalar study's command line.
@@ -115,7 +115,9 @@ fn run() -> Result<(), String> {
         (best_label.as_str(), &flop_best),
         ("LQR at x_T", &lqr),
     ];
-    models::scalar_cli::plots(&dir, "", &runs)?;
+    let mut out = flop_studies::Output::new(dir.clone()).map_err(|e| e.to_string())?;
+    models::studies::scalar::stage_plots(&mut out, "", &runs).map_err(|e| e.to_string())?;
+    out.commit().map_err(|e| e.to_string())?;
     cost_against_dtau(&dir, &sweep, -1.0 / g0, scalar::summary(&lqr).final_cost)?;
     Ok(())
 }
@@ -128,7 +130,7 @@ fn cost_against_dtau(
     dtau_g0: f64,
     lqr_cost: f64,
 ) -> Result<(), String> {
-    use models::plot::{line_chart, Series};
+    use flop_studies::plot::{line_chart, Series};
     let (lo, hi) = sweep
         .costs
         .iter()
@@ -179,11 +181,11 @@ fn cost_against_dtau(
 fn main() -> ExitCode {
     // A failure to print (other than a closed stdout) did not stop the study or its
     // files: it is reported now.
-    let result = run().and_then(|()| models::output::stdout_error().map_or(Ok(()), Err));
+    let result = run().and_then(|()| flop_studies::output::stdout_error().map_or(Ok(()), Err));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            let _ = std::io::Write::write_fmt(&mut std::io::stderr(), format_args!("error: {e}\n"));
             ExitCode::FAILURE
         }
     }

@@ -3,8 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 
-use super::obstacles::{scenarios, Scenario};
-use super::traffic::{Motion, Pose};
+use super::obstacles::{scenarios, Placement, Scenario};
 
 /// What a campaign of runs of one scenario found.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,7 +33,15 @@ impl Campaign {
 }
 
 /// Scenario `name` of [`scenarios`] with its other vehicle drawn at random: run `k`
-/// of a campaign seeded by `seed`. What varies, uniformly:
+/// of a campaign seeded by `seed` ([`drawn_placement`]). `None` for an unknown name.
+pub fn drawn(name: &str, seed: u64, k: u64) -> Option<Scenario> {
+    let mut scenario = scenarios().into_iter().find(|(n, _)| *n == name)?.1;
+    drawn_placement(name, seed, k)?.apply(&mut scenario);
+    Some(scenario)
+}
+
+/// Where run `k` of a campaign of scenario `name` seeded by `seed` puts the other
+/// vehicle. What varies, uniformly:
 /// - `corner`: where the car is parked (50-130 m along the bend) and its offset in the
 ///   lane (±0.5 m);
 /// - `frontal`: the oncoming car's speed (10-20 m/s), distance (80-160 m) and offset (±0.5 m);
@@ -43,35 +50,34 @@ impl Campaign {
 ///   of us at 15 m/s), its side (left or right) and its angle (up to 30° off square).
 ///
 /// `None` for an unknown name.
-pub fn drawn(name: &str, seed: u64, k: u64) -> Option<Scenario> {
+pub fn drawn_placement(name: &str, seed: u64, k: u64) -> Option<Placement> {
     let mut rng =
         rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    let mut scenario = scenarios().into_iter().find(|(n, _)| *n == name)?.1;
-    let road = scenario.road;
-    match name {
-        "corner" => {
-            let at = rng.gen_range(50.0..130.0);
-            scenario.other = Motion::Parked(road.pose_at(at, rng.gen_range(-0.5..0.5)));
-        }
+    let scenario = scenarios().into_iter().find(|(n, _)| *n == name)?.1;
+    Some(match name {
+        "corner" => Placement {
+            along: rng.gen_range(50.0..130.0),
+            offset: rng.gen_range(-0.5..0.5),
+            heading: 0.0,
+            speed: 0.0,
+        },
         "frontal" => {
             let speed = rng.gen_range(10.0..20.0);
-            let start = road.pose_at(rng.gen_range(80.0..160.0), rng.gen_range(-0.5..0.5));
-            scenario.other = Motion::Straight {
-                start: Pose {
-                    heading: std::f64::consts::PI,
-                    ..start
-                },
+            Placement {
+                along: rng.gen_range(80.0..160.0),
+                offset: rng.gen_range(-0.5..0.5),
+                heading: std::f64::consts::PI,
                 speed,
-            };
-            scenario.other_speed = speed;
+            }
         }
         "rear-end" => {
             let speed = rng.gen_range(20.0..30.0);
-            scenario.other = Motion::Straight {
-                start: road.pose_at(-rng.gen_range(30.0..80.0), 0.0),
+            Placement {
+                along: -rng.gen_range(30.0..80.0),
+                offset: 0.0,
+                heading: 0.0,
                 speed,
-            };
-            scenario.other_speed = speed;
+            }
         }
         "crossing" => {
             let speed: f64 = rng.gen_range(10.0..20.0);
@@ -85,19 +91,15 @@ pub fn drawn(name: &str, seed: u64, k: u64) -> Option<Scenario> {
             let heading = side * FRAC_PI_2 + rng.gen_range(-FRAC_PI_6..FRAC_PI_6);
             let (s, c) = heading.sin_cos();
             let run_up = speed * arrival;
-            scenario.other = Motion::Straight {
-                start: Pose {
-                    x: junction - run_up * c,
-                    y: -run_up * s,
-                    heading,
-                },
+            Placement {
+                along: junction - run_up * c,
+                offset: -run_up * s,
+                heading,
                 speed,
-            };
-            scenario.other_speed = speed;
+            }
         }
         _ => return None,
-    }
-    Some(scenario)
+    })
 }
 
 /// How the runs of a campaign see.

@@ -160,23 +160,44 @@ fn figures(traj: &Trajectory<N, M>, radius: f64, start: f64, gravity: f64) -> Ru
 
 /// FLOP on `radius` with speed weight `weight`, from straight running at `start` (m/s).
 pub fn run_flop(radius: f64, weight: f64, start: f64) -> Result<Run, SimError> {
+    fly_flop(radius, weight, start, HORIZON).map(|(_, run)| run)
+}
+
+/// [`run_flop`] over `horizon` seconds, with its trajectory.
+pub fn fly_flop(
+    radius: f64,
+    weight: f64,
+    start: f64,
+    horizon: f64,
+) -> Result<(Trajectory<N, M>, Run), SimError> {
     let plant = plant(radius, weight);
     let at_start = |source| SimError::Controller { t: 0.0, source };
     let x0 = straight(&plant, start).map_err(at_start)?;
     let cost = Bike::default_cost();
-    let sim = config(HORIZON);
+    let sim = config(horizon);
     let mut controller = flop(plant, cost).map_err(at_start)?;
     controller
         .set_input_limits(sim.u_min, sim.u_max)
         .map_err(at_start)?;
     let traj = simulate(&plant, &mut controller, x0, &cost, &SVector::zeros(), &sim)
         .map_err(|failure| failure.error)?;
-    Ok(figures(&traj, radius, start, plant.params.g))
+    let run = figures(&traj, radius, start, plant.params.g);
+    Ok((traj, run))
 }
 
 /// The comparison's LQR on `radius` with speed weight `weight`, from straight running at
 /// `start` (m/s), with its operating speed.
 pub fn run_lqr(radius: f64, weight: f64, start: f64) -> Result<(Run, f64), SimError> {
+    fly_lqr(radius, weight, start, HORIZON).map(|(_, run, speed)| (run, speed))
+}
+
+/// [`run_lqr`] over `horizon` seconds, with its trajectory.
+pub fn fly_lqr(
+    radius: f64,
+    weight: f64,
+    start: f64,
+    horizon: f64,
+) -> Result<(Trajectory<N, M>, Run, f64), SimError> {
     let plant = plant(radius, weight);
     let (mut controller, speed) = lqr_controller(radius, weight)?;
     let at_start = |source| SimError::Controller { t: 0.0, source };
@@ -188,8 +209,9 @@ pub fn run_lqr(radius: f64, weight: f64, start: f64) -> Result<(Run, f64), SimEr
         x0,
         &Bike::default_cost(),
         &SVector::zeros(),
-        &config(HORIZON),
+        &config(horizon),
     )
     .map_err(|failure| failure.error)?;
-    Ok((figures(&traj, radius, start, plant.params.g), speed))
+    let run = figures(&traj, radius, start, plant.params.g);
+    Ok((traj, run, speed))
 }

@@ -94,6 +94,49 @@ pub const TUNING: Tuning = Tuning {
     yield_floor: 2.0,
 };
 
+/// Where the other vehicle starts and how it moves, in the road's frame: `along` the
+/// centre line of our lane (m; < 0 behind our start), `offset` to its left (m),
+/// `heading` from the road's heading there (rad; π oncoming), at `speed` (m/s; 0
+/// parked).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "studies", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "studies", serde(deny_unknown_fields))]
+pub struct Placement {
+    /// Its start along our lane's centre line (m).
+    pub along: f64,
+    /// Its start's offset to the left of it (m).
+    pub offset: f64,
+    /// Its heading from the road's there (rad).
+    pub heading: f64,
+    /// Its speed along its heading (m/s; 0: parked).
+    pub speed: f64,
+}
+
+impl Placement {
+    /// Its motion on `road`: parked at 0 m/s, else straight along its heading.
+    pub fn motion(&self, road: &Road) -> Motion {
+        let at = road.pose_at(self.along, self.offset);
+        let start = Pose {
+            heading: at.heading + self.heading,
+            ..at
+        };
+        if self.speed == 0.0 {
+            Motion::Parked(start)
+        } else {
+            Motion::Straight {
+                start,
+                speed: self.speed,
+            }
+        }
+    }
+
+    /// `scenario` with its other vehicle placed here.
+    pub fn apply(&self, scenario: &mut Scenario) {
+        scenario.other = self.motion(&scenario.road);
+        scenario.other_speed = self.speed;
+    }
+}
+
 /// An obstacle scenario: the road, the other vehicle and the sensors that can see it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
@@ -123,10 +166,11 @@ pub fn corner_obstacle() -> Scenario {
         curvature: 1.0 / 70.0,
         lane_width: 3.5,
     };
+    let other = CORNER;
     Scenario {
         road,
-        other: Motion::Parked(road.pose_at(80.0, 0.0)),
-        other_speed: 0.0,
+        other: other.motion(&road),
+        other_speed: other.speed,
         sensors: vec![RADAR],
         pass: Pass::Left,
         tuning: TUNING,
@@ -139,17 +183,10 @@ pub fn corner_obstacle() -> Scenario {
 /// 15 m/s is in our lane, 120 m ahead; the radar sees it at once. Our car goes round it
 /// through the oncoming lane (which it has left free) and returns.
 pub fn frontal() -> Scenario {
-    let start = STRAIGHT.pose_at(120.0, 0.0);
     Scenario {
         road: STRAIGHT,
-        other: Motion::Straight {
-            start: Pose {
-                heading: std::f64::consts::PI,
-                ..start
-            },
-            speed: 15.0,
-        },
-        other_speed: 15.0,
+        other: FRONTAL.motion(&STRAIGHT),
+        other_speed: FRONTAL.speed,
         sensors: vec![RADAR],
         pass: Pass::Left,
         tuning: TUNING,
@@ -164,11 +201,8 @@ pub fn frontal() -> Scenario {
 pub fn rear_end() -> Scenario {
     Scenario {
         road: STRAIGHT,
-        other: Motion::Straight {
-            start: STRAIGHT.pose_at(-60.0, 0.0),
-            speed: 25.0,
-        },
-        other_speed: 25.0,
+        other: REAR_END.motion(&STRAIGHT),
+        other_speed: REAR_END.speed,
         sensors: vec![RADAR, REAR_RADAR],
         pass: Pass::Left,
         tuning: TUNING,
@@ -181,23 +215,61 @@ pub fn rear_end() -> Scenario {
 /// light, crossing our road from the left at 15 m/s, timed to reach our lane when we
 /// do; the front corner radars see it. Our car lets it pass in front.
 pub fn crossing() -> Scenario {
-    let speed = 15.0;
-    let junction = 100.0;
-    // It reaches our lane's centre when we would, driving on at our speed.
-    let start = Pose {
-        x: junction,
-        y: junction,
-        heading: -std::f64::consts::FRAC_PI_2,
-    };
     Scenario {
         road: STRAIGHT,
-        other: Motion::Straight { start, speed },
-        other_speed: speed,
+        other: CROSSING.motion(&STRAIGHT),
+        other_speed: CROSSING.speed,
         sensors: vec![RADAR, CORNER_RADAR_LEFT, CORNER_RADAR_RIGHT],
         pass: Pass::Behind,
         tuning: TUNING,
         start_speed: 15.0,
         horizon: 20.0,
+    }
+}
+
+/// Scenario (a)'s parked car: 80 m along the bend, in our lane.
+pub const CORNER: Placement = Placement {
+    along: 80.0,
+    offset: 0.0,
+    heading: 0.0,
+    speed: 0.0,
+};
+
+/// Scenario (b)'s oncoming car: 120 m ahead in our lane at 15 m/s.
+pub const FRONTAL: Placement = Placement {
+    along: 120.0,
+    offset: 0.0,
+    heading: std::f64::consts::PI,
+    speed: 15.0,
+};
+
+/// Scenario (c)'s car from behind: 60 m back in our lane at 25 m/s.
+pub const REAR_END: Placement = Placement {
+    along: -60.0,
+    offset: 0.0,
+    heading: 0.0,
+    speed: 25.0,
+};
+
+/// Scenario (d)'s red-light runner: crossing from the left at 15 m/s, 100 m from the
+/// junction 100 m ahead, so that it reaches our lane's centre when we would, driving on
+/// at our speed.
+pub const CROSSING: Placement = Placement {
+    along: 100.0,
+    offset: 100.0,
+    heading: -std::f64::consts::FRAC_PI_2,
+    speed: 15.0,
+};
+
+/// The other vehicle's placement in the scenario `name` (`corner`, `frontal`,
+/// `rear-end`, `crossing`).
+pub fn placement(name: &str) -> Option<Placement> {
+    match name {
+        "corner" => Some(CORNER),
+        "frontal" => Some(FRONTAL),
+        "rear-end" => Some(REAR_END),
+        "crossing" => Some(CROSSING),
+        _ => None,
     }
 }
 

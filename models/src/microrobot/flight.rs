@@ -5,6 +5,7 @@ use flop_runtime::{
     simulate, Controller, FlopError, Plant, Reference, SVector, SimConfig, Trajectory,
 };
 
+use super::baseline::{PdGains, PdPilot};
 use super::camera::{Camera, CameraNoise};
 use super::paths::{bezier, waypoint_target, PathShape, Pose, WAYPOINTS};
 use super::pilot::{Pilot, Tuning};
@@ -69,23 +70,63 @@ impl Setup {
     }
 }
 
-/// Flies `reference` from `start` under `setup`.
+/// Who steers the robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Steering {
+    /// FLOP with the setup's tuning ([`Pilot`]).
+    Flop,
+    /// The PD baseline with these gains ([`PdPilot`]).
+    Pd(PdGains),
+}
+
+/// Flies `reference` from `start` under `setup`, steered by FLOP.
 pub fn fly<R: Reference<N>>(
     setup: &Setup,
     reference: R,
     along_path: bool,
     start: &Pose,
 ) -> Result<Trajectory<N, M>, MicroRobotError> {
+    fly_steered(setup, Steering::Flop, reference, along_path, start)
+}
+
+/// Flies `reference` from `start` under `setup`, steered by `steering`.
+pub fn fly_steered<R: Reference<N>>(
+    setup: &Setup,
+    steering: Steering,
+    reference: R,
+    along_path: bool,
+    start: &Pose,
+) -> Result<Trajectory<N, M>, MicroRobotError> {
     setup.check()?;
     let plant = setup.robot;
+    if let Steering::Pd(gains) = steering {
+        if !gains.is_sound() {
+            return Err(MicroRobotError::Setting(
+                "the PD baseline's gains (finite, the position's > 0, the velocity's ≥ 0)".into(),
+            ));
+        }
+        let pd = PdPilot::new(&plant, gains, reference);
+        return run_controller(setup, pd, start);
+    }
     let mut pilot = Pilot::new(plant, &setup.tuning, reference, along_path)?;
     // A path begins at rest: until it moves, the nose holds the start's direction.
     pilot.held = along_path.then(|| start.direction());
+    run_controller(setup, pilot, start)
+}
+
+/// Simulates `controller` on the setup's robot from `start`, behind the cameras if the
+/// setup has them.
+fn run_controller<C: Controller<N, M, Error = FlopError>>(
+    setup: &Setup,
+    controller: C,
+    start: &Pose,
+) -> Result<Trajectory<N, M>, MicroRobotError> {
+    let plant = setup.robot;
+    let cost = setup.tuning.cost();
     let mut sim = SimConfig::new(setup.horizon, STEP);
     sim.control_period = CONTROL_PERIOD;
     sim.u_min = SVector::repeat(-FORCE_LIMIT);
     sim.u_max = SVector::repeat(FORCE_LIMIT);
-    let cost = pilot.flop.cost().to_owned();
     let run = |controller: &mut dyn Controller<N, M, Error = FlopError>| {
         simulate(
             &plant,
@@ -98,8 +139,8 @@ pub fn fly<R: Reference<N>>(
         .map_err(|f| MicroRobotError::Run(f.error.to_string()))
     };
     match setup.camera {
-        None => run(&mut { pilot }),
-        Some(noise) => run(&mut Camera::new(pilot, noise)),
+        None => run(&mut { controller }),
+        Some(noise) => run(&mut Camera::new(controller, noise)),
     }
 }
 

@@ -6,7 +6,8 @@ use flop_runtime::SVector;
 
 use super::camera::CameraNoise;
 use super::flight::{
-    fly, path_result, waypoint_result, MicroRobotError, PathResult, Setup, WaypointResult,
+    fly_steered, path_result, waypoint_result, MicroRobotError, PathResult, Setup, Steering,
+    WaypointResult,
 };
 use super::paths::{bezier, waypoint_starts, waypoint_states, waypoints, PathShape};
 use super::pilot::Tuning;
@@ -71,6 +72,10 @@ pub struct Mission {
     pub noise: CameraNoise,
     /// FLOP's weights.
     pub tuning: Tuning,
+    /// How far the start is moved from the route's (mm, x y z; a campaign draws it):
+    /// the waypoints are drawn from the moved start, a path is still the route's.
+    #[cfg_attr(feature = "studies", serde(default))]
+    pub start_shift: [f64; 3],
 }
 
 impl Mission {
@@ -87,6 +92,7 @@ impl Mission {
             camera: false,
             noise: CameraNoise::default(),
             tuning: Tuning::default(),
+            start_shift: [0.0; 3],
         }
     }
 
@@ -139,14 +145,18 @@ impl Mission {
         }
     }
 
-    /// Where the robot starts.
+    /// Where the robot starts: the route's start moved by [`Mission::start_shift`].
     pub fn start_pose(&self) -> super::paths::Pose {
         let [one, two] = waypoint_starts();
-        match self.route {
+        let mut pose = match self.route {
             Route::Waypoints1 => one,
             Route::Waypoints2 => two,
             _ => self.route.path().map_or(one, |p| p.start()),
+        };
+        for (p, d) in pose.position.iter_mut().zip(self.start_shift) {
+            *p += d;
         }
+        pose
     }
 }
 
@@ -177,15 +187,23 @@ impl Outcome {
     }
 }
 
-/// Flies `mission` once [`Mission::check`] accepts it.
+/// Flies `mission` under FLOP once [`Mission::check`] accepts it.
 pub fn fly_mission(mission: &Mission) -> Result<Outcome, MicroRobotError> {
+    fly_mission_steered(mission, Steering::Flop)
+}
+
+/// Flies `mission` steered by `steering` once [`Mission::check`] accepts it.
+pub fn fly_mission_steered(
+    mission: &Mission,
+    steering: Steering,
+) -> Result<Outcome, MicroRobotError> {
     mission.check()?;
     let setup = mission.setup();
     let start = mission.start_pose();
     match mission.route.path() {
         Some(shape) => {
             let reference = shape.reference(PATH_START, mission.duration)?;
-            let trajectory = fly(&setup, reference, true, &start)?;
+            let trajectory = fly_steered(&setup, steering, reference, true, &start)?;
             Ok(Outcome::Path(path_result(
                 trajectory,
                 shape,
@@ -194,7 +212,13 @@ pub fn fly_mission(mission: &Mission) -> Result<Outcome, MicroRobotError> {
             )))
         }
         None => {
-            let trajectory = fly(&setup, waypoints(&start, mission.radius)?, false, &start)?;
+            let trajectory = fly_steered(
+                &setup,
+                steering,
+                waypoints(&start, mission.radius)?,
+                false,
+                &start,
+            )?;
             Ok(Outcome::Waypoints(waypoint_result(
                 trajectory,
                 &waypoint_states(&start),

@@ -10,6 +10,7 @@
 //! The two robots, SFNU (it floats, nose up) and SSND (it sinks, nose down), are
 //! [`Design`]s: their values and where they come from are in `docs/models/microrobot.md`.
 
+pub mod baseline;
 pub mod camera;
 pub mod controllability;
 pub mod flight;

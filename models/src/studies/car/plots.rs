@@ -1,16 +1,14 @@
 //! The plots of `flop run car`: a run's path with the road or the track, its speed,
 //! steering, torques and penalty terms; a lap run's path, speed and offset.
 
-use std::path::Path;
-
 use flop_runtime::Trajectory;
+use flop_studies::output::shortest;
+use flop_studies::{Output, Series, StudyError};
 
 use crate::car::cornering::{M, N};
 use crate::car::laps::{self, LapOutcome, Manoeuvre};
 use crate::car::obstacles::Scenario;
 use crate::car::track::Track;
-use crate::output::{shortest, OutputSet};
-use crate::plot::{line_chart_svg, path_chart_svg, Series};
 
 /// The two lines of our lane and the far edge of the oncoming lane, along the stretch
 /// the car drove.
@@ -48,36 +46,25 @@ pub(super) fn road_lines(s: &Scenario, traj: &Trajectory<N, M>) -> Vec<Series<'s
     ]
 }
 
-/// Stages a line chart of `series` as `dir/file`.
-pub(super) fn stage_chart(
-    set: &mut OutputSet,
-    dir: &Path,
-    file: &str,
-    (title, x_label, y_label): (&str, &str, &str),
-    series: &[Series],
-) -> Result<(), String> {
-    let svg = line_chart_svg(title, x_label, y_label, series)?;
-    set.add(dir.join(file), svg.as_bytes())
-}
-
 /// The path (with `extra` lines: the road, the other vehicle), speed, inputs and
 /// penalty terms of a run, staged as SVG.
 pub(super) fn stage_trajectory_plots(
-    set: &mut OutputSet,
-    dir: &Path,
+    out: &mut Output,
+    prefix: &str,
     name: &str,
     traj: &Trajectory<N, M>,
     extra: Vec<Series>,
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     let every = 40; // 10 ms
     let mut paths = vec![Series {
         label: "our car",
         points: traj.x.iter().step_by(every).map(|x| (x[0], x[1])).collect(),
     }];
     paths.extend(extra);
-    set.add(
-        dir.join("path.svg"),
-        path_chart_svg(&format!("{name}: the path"), &paths)?.as_bytes(),
+    out.path_chart(
+        &format!("{prefix}_path.svg"),
+        &format!("{name}: the path"),
+        &paths,
     )?;
     let over_time = |pick: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
         (0..traj.t.len())
@@ -85,20 +72,16 @@ pub(super) fn stage_trajectory_plots(
             .map(|k| (traj.t[k], pick(k)))
             .collect()
     };
-    stage_chart(
-        set,
-        dir,
-        "speed.svg",
+    out.chart(
+        &format!("{prefix}_speed.svg"),
         (&format!("{name}: speed"), "t (s)", "V (m/s)"),
         &[Series {
             label: "V",
             points: over_time(&|k| traj.x[k][3].hypot(traj.x[k][4])),
         }],
     )?;
-    stage_chart(
-        set,
-        dir,
-        "steering.svg",
+    out.chart(
+        &format!("{prefix}_steering.svg"),
         (&format!("{name}: steering"), "t (s)", "rad"),
         &[
             Series {
@@ -111,10 +94,8 @@ pub(super) fn stage_trajectory_plots(
             },
         ],
     )?;
-    stage_chart(
-        set,
-        dir,
-        "torques.svg",
+    out.chart(
+        &format!("{prefix}_torques.svg"),
         (&format!("{name}: axle torques"), "t (s)", "N m"),
         &[
             Series {
@@ -142,10 +123,8 @@ pub(super) fn stage_trajectory_plots(
         })
         .collect();
     if !terms.is_empty() {
-        stage_chart(
-            set,
-            dir,
-            "penalty_terms.svg",
+        out.chart(
+            &format!("{prefix}_penalty_terms.svg"),
             (
                 &format!("{name}: the penalty's terms (those not 0)"),
                 "t (s)",
@@ -160,12 +139,11 @@ pub(super) fn stage_trajectory_plots(
 /// A lap run's path between the track's edges, its speed and manoeuvre along the
 /// track, and its offset from the centre line, staged as SVG.
 pub(super) fn stage_lap_plots(
-    set: &mut OutputSet,
-    dir: &Path,
+    out: &mut Output,
     name: &str,
     track: &Track,
     o: &LapOutcome,
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     let length = laps::lap_length(track);
     let half = track.width() / 2.0;
     let steps = (length / 2.0).ceil() as usize;
@@ -177,7 +155,8 @@ pub(super) fn stage_lap_plots(
             })
             .collect()
     };
-    let path = path_chart_svg(
+    out.path_chart(
+        "laps_path.svg",
         &format!("{name}: the path"),
         &[
             Series {
@@ -194,12 +173,9 @@ pub(super) fn stage_lap_plots(
             },
         ],
     )?;
-    set.add(dir.join("path.svg"), path.as_bytes())?;
     let manoeuvre = |m: Manoeuvre| Manoeuvre::ALL.iter().position(|n| *n == m).unwrap_or(0);
-    stage_chart(
-        set,
-        dir,
-        "speed.svg",
+    out.chart(
+        "laps_speed.svg",
         (
             &format!("{name}: speed, and the manoeuvre (0 accelerate, 40 brake, 80 steer, 120 steer + accelerate)"),
             "distance along the centre line (m)",
@@ -216,10 +192,8 @@ pub(super) fn stage_lap_plots(
             },
         ],
     )?;
-    stage_chart(
-        set,
-        dir,
-        "offset.svg",
+    out.chart(
+        "laps_offset.svg",
         (
             &format!(
                 "{name}: offset from the centre line (the edges at ±{} m)",

@@ -98,6 +98,11 @@ fn bounds(series: &[Series]) -> (f64, f64, f64, f64) {
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
+    // No finite point at all: a unit box (plotters finds no axis ticks on an infinite
+    // range: it would search for them forever).
+    if !(x0.is_finite() && y0.is_finite()) {
+        return (0.0, 1.0, 0.0, 1.0);
+    }
     if !(x0 < x1) {
         x1 = x0 + 1.0;
     }
@@ -183,6 +188,8 @@ pub fn histogram_svg(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
+    // An empty histogram (no run measured the metric) gets a unit axis, as a chart
+    // with no finite point does ([`bounds`]).
     let (lo, hi) = if lo < hi {
         (lo, hi)
     } else if lo.is_finite() {
@@ -228,4 +235,25 @@ pub fn histogram_svg(
         root.present().map_err(|e| err(&e))?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn charts_without_a_finite_point_are_drawn_on_a_unit_box() {
+        for points in [vec![], vec![(f64::NAN, 1.0)], vec![(1.0, f64::INFINITY)]] {
+            let s = [Series {
+                label: "none",
+                points,
+            }];
+            assert_eq!(bounds(&s), (0.0, 1.0, 0.0, 1.0));
+            assert!(line_chart_svg("t", "x", "y", &s).is_ok());
+            assert!(path_chart_svg("t", &s).is_ok());
+        }
+        assert!(line_chart_svg("t", "x", "y", &[]).is_ok());
+        assert!(histogram_svg("t", "x", &[], 10).is_ok());
+        assert!(histogram_svg("t", "x", &[f64::NAN, 5.0, 5.0], 10).is_ok());
+    }
 }

@@ -227,6 +227,82 @@ impl Drop for OutputSet {
     }
 }
 
+/// Where a command writes its files: a directory (created and probed before the work,
+/// [`prepare_dir`]) and the set of files it stages there, renamed into place together
+/// when the command has succeeded ([`Output::commit`]): a refused or failed command
+/// leaves none of its new files.
+#[derive(Debug)]
+pub struct Output {
+    dir: PathBuf,
+    set: OutputSet,
+}
+
+impl Output {
+    /// The output of a command into `dir`, created and probed for writing.
+    pub fn new(dir: PathBuf) -> Result<Output, crate::StudyError> {
+        prepare_dir(&dir).map_err(crate::StudyError::Output)?;
+        Ok(Output {
+            dir,
+            set: OutputSet::new(),
+        })
+    }
+
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Stages `bytes` as the file `name` of the directory.
+    pub fn add(&mut self, name: &str, bytes: &[u8]) -> Result<(), crate::StudyError> {
+        self.set
+            .add(self.dir.join(name), bytes)
+            .map_err(crate::StudyError::Output)
+    }
+
+    /// Stages `traj` of plant `P` as the CSV file `name`, with the plant's state and
+    /// input names as the header (and the phase and named penalty terms, when the
+    /// trajectory has them).
+    pub fn trajectory<P: Plant<N, M>, const N: usize, const M: usize>(
+        &mut self,
+        name: &str,
+        traj: &Trajectory<N, M>,
+    ) -> Result<(), crate::StudyError> {
+        self.set
+            .add_trajectory::<P, N, M>(self.dir.join(name), traj)
+            .map_err(crate::StudyError::Output)
+    }
+
+    /// Stages a line chart of `series` as the SVG file `name`.
+    pub fn chart(
+        &mut self,
+        name: &str,
+        (title, x_label, y_label): (&str, &str, &str),
+        series: &[crate::plot::Series],
+    ) -> Result<(), crate::StudyError> {
+        let svg = crate::plot::line_chart_svg(title, x_label, y_label, series)
+            .map_err(|e| crate::StudyError::Output(format!("{name}: {e}")))?;
+        self.add(name, svg.as_bytes())
+    }
+
+    /// Stages a chart of paths in a plane (one scale on both axes) as the SVG file
+    /// `name`.
+    pub fn path_chart(
+        &mut self,
+        name: &str,
+        title: &str,
+        series: &[crate::plot::Series],
+    ) -> Result<(), crate::StudyError> {
+        let svg = crate::plot::path_chart_svg(title, series)
+            .map_err(|e| crate::StudyError::Output(format!("{name}: {e}")))?;
+        self.add(name, svg.as_bytes())
+    }
+
+    /// Renames every staged file into place and says so (`wrote PATH`).
+    pub fn commit(self) -> Result<(), crate::StudyError> {
+        self.set.commit().map_err(crate::StudyError::Output)
+    }
+}
+
 /// `traj` of plant `P` as CSV, with the plant's state and input names as the header.
 fn trajectory_csv<P: Plant<N, M>, const N: usize, const M: usize>(
     traj: &Trajectory<N, M>,
