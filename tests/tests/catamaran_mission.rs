@@ -3,7 +3,7 @@
 //! with eq 125's azimuth bumps. The figures asserted are those measured.
 
 use models::catamaran::baseline::LineOfSight;
-use models::catamaran::campaign::{campaign, drawn, MARGIN};
+use models::catamaran::campaign::{drawn, MARGIN};
 use models::catamaran::flight::{run, run_with, Pilot};
 use models::catamaran::mission::{Mission, ShipTerm};
 
@@ -209,19 +209,4 @@ fn the_campaign_draws_are_seeded_and_cover_their_ranges() {
     assert!(top(&|m| m.current.0.hypot(m.current.1)) > 0.4);
     assert!(top(&|m| m.wind.0.hypot(m.wind.1)) > 8.0);
     assert!(draws.iter().all(|m| m.check().is_ok()));
-}
-
-/// The first 24 missions of the seeded campaign (seed 0), flown by both pilots: FLOP
-/// succeeds in all 24, the baseline in 23, touching a hull in run 18, where a ship
-/// under way crosses the leg its route planned (measured; the 200-run campaign of the
-/// docs: 99.0 % and 97.0 %).
-#[test]
-fn a_campaign_of_24_missions_by_both_pilots() {
-    let base = Mission::thesis();
-    let flop = campaign(&base, 0, 24, &Pilot::Flop);
-    let los = campaign(&base, 0, 24, &Pilot::LineOfSight(LineOfSight::default()));
-    println!("{flop:?}\n{los:?}");
-    assert_eq!((flop.runs, flop.errors, los.errors), (24, 0, 0));
-    assert_eq!((flop.succeeded, flop.contacts), (24, 0), "{flop:?}");
-    assert_eq!((los.succeeded, los.contacts), (23, 1), "{los:?}");
 }

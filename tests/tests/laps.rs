@@ -3,9 +3,9 @@
 //! `cargo run --release -p models --example laps`.
 
 use models::car::laps::{
-    corner_segments, drive, flat_out_speed, hairpin_run, optimise_hairpin, CornerPlan, LapError,
+    corner_segments, flat_out_speed, hairpin_run, optimise_hairpin, CornerPlan, LapError,
     LapTuning, Manoeuvre, Plan, BRAKING, HAIRPIN_OPTIMUM, HAIRPIN_START_PLAN, LAP_TUNING,
-    MONZA_LAPS, MONZA_RULE, MONZA_START_SPEED, TRACK_WIDTH,
+    MONZA_RULE, MONZA_START_SPEED, TRACK_WIDTH,
 };
 use models::car::track::{hairpin, monza};
 
@@ -50,41 +50,6 @@ fn a_short_search_does_not_lose_ground_and_returns_a_plan_on_the_track() {
     let run = hairpin_run(&LAP_TUNING, &found.best.0).unwrap();
     assert!(run.stayed_on_track());
     assert!((run.crossings[0] - found.best.1).abs() < 1e-9);
-}
-
-#[test]
-fn ten_laps_of_monza_stay_on_the_track_with_steady_lap_times() {
-    let track = monza(TRACK_WIDTH).unwrap();
-    let plan = MONZA_RULE
-        .plan(&track, &LAP_TUNING, MONZA_START_SPEED)
-        .unwrap();
-    let laps = drive(
-        &track,
-        &plan,
-        &LAP_TUNING,
-        MONZA_START_SPEED,
-        MONZA_LAPS,
-        MONZA_LAPS as f64 * 230.0,
-    )
-    .unwrap();
-    let times = laps.lap_times();
-    println!("{times:?}, worst outside {}", laps.worst_outside);
-    assert_eq!(times.len(), 10);
-    assert!(laps.stayed_on_track(), "{} m out", laps.worst_outside);
-    // Measured: 205.273 s, then 200.073-200.076 s (104.5 km/h).
-    let flying = &times[1..];
-    for t in flying {
-        assert!((t - 200.074).abs() < 0.5, "{t}");
-    }
-    let spread = flying.iter().cloned().fold(f64::MIN, f64::max)
-        - flying.iter().cloned().fold(f64::MAX, f64::min);
-    assert!(spread < 0.05, "{spread}");
-    // The first lap, from 20 m/s, is about 5 s slower.
-    assert!(times[0] - times[1] > 4.0 && times[0] - times[1] < 6.5);
-    let mean_kmh = 3.6 * track.length() * 9.0 / flying.iter().sum::<f64>();
-    assert!(mean_kmh > 103.0 && mean_kmh < 106.0, "{mean_kmh}");
-    // The engine's power holds the top speed near the up!'s (VW: 160 km/h).
-    assert!(laps.speed_range.0 > 39.0 && laps.speed_range.0 < 44.0);
 }
 
 #[test]

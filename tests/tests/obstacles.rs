@@ -4,7 +4,6 @@
 //! on red. The figures asserted were measured with
 //! `cargo run --release -p models --example obstacles`.
 
-use models::car::campaign::{campaign, Sight};
 use models::car::obstacles::{
     corner_obstacle, crossing, frontal, pose, rear_end, run, run_estimated, Outcome, Road, Scenario,
 };
@@ -278,46 +277,6 @@ fn the_road_offsets_of_a_bend_and_of_a_straight_road() {
     let p = straight.pose_at(10.0, 1.75);
     assert!((straight.out_of_lane(&p, &UP) - UP.width / 2.0).abs() < 1e-12);
 }
-
-/// Seeded campaigns through the car's sensors, its estimator and the object tracker
-/// (`campaign::campaign`): 12 runs per scenario here; 200 each in `cargo run --release
-/// -p models --example obstacles` (corner 92.5 %, frontal 97.5 %, rear-end 100 %,
-/// crossing 100 % without contact). The counts asserted are those measured on these 12
-/// seeded runs.
-#[test]
-fn seeded_campaigns_through_the_sensors_and_the_estimator() {
-    // (scenario, runs without contact at least, of those back in lane at least)
-    let expected = [
-        ("corner", CORNER.0, CORNER.1),
-        ("frontal", RUNS, RUNS),
-        ("rear-end", RUNS, RUNS),
-        ("crossing", RUNS, RUNS),
-    ];
-    for (name, no_contact, rejoined) in expected {
-        let c = campaign(name, RUNS, 0, Sight::Sensors).unwrap();
-        println!("{name}: {c:?}");
-        assert_eq!(c.errors, 0, "{name}");
-        assert!(c.no_contact >= no_contact, "{name}: {c:?}");
-        assert!(c.rejoined >= rejoined, "{name}: {c:?}");
-        // The crossing car is let by without leaving the lane.
-        if name == "crossing" {
-            assert_eq!(c.in_lane, RUNS, "{c:?}");
-        }
-    }
-    // With perfect sight, the same crossings.
-    let c = campaign("crossing", RUNS, 0, Sight::Perfect).unwrap();
-    assert_eq!(
-        (c.no_contact, c.in_lane, c.errors),
-        (RUNS, RUNS, 0),
-        "{c:?}"
-    );
-    assert!(campaign("no such scenario", 1, 0, Sight::Perfect).is_none());
-}
-
-/// Runs per scenario (the tests run in the dev profile: about 1 s a run).
-const RUNS: usize = 12;
-/// The corner's 12-run campaign: runs without contact, and of those back in lane.
-const CORNER: (usize, usize) = (9, 9);
 
 /// With the estimator and the object tracker in the loop (seed 0), the four scenarios
 /// keep clear: measured clearances 1.14 / 1.27 / 2.21 / 2.05 m. The

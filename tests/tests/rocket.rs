@@ -366,19 +366,13 @@ fn it_lands_when_lit_five_degrees_off_upright() {
     assert!(t.within(&LIMITS), "{t:?}");
 }
 
-/// The first 24 landings of the seeded campaign (seed 0: wind to 50 km/h, the state at
-/// ignition, the model's errors): 23 within the limits, the other over the 1 m/s
-/// across (measured; the 200-run campaign of the docs: 193, 96.5 %).
+/// A campaign's landings are drawn from the seed and the run's index alone (its figures,
+/// on held-out seeds, are the slow tier's: `models/tests/campaigns.rs`).
 #[test]
-fn a_campaign_of_24_landings() {
-    let c = campaign(0, 24, &Pilot::Flop);
-    println!("{c:?}");
-    assert_eq!((c.runs, c.touched_down, c.errors), (24, 24, 0));
-    assert_eq!(c.landed, 23, "{c:?}");
-    assert_eq!(c.over, [0, 1, 0, 0, 0], "{c:?}");
-    // The draws are seeded.
+fn a_campaign_s_landings_are_seeded() {
     assert_eq!(drawn(0, 5), drawn(0, 5));
     assert_ne!(drawn(0, 5), drawn(0, 6));
+    assert_ne!(drawn(0, 5), drawn(1, 5));
 }
 
 /// Bad landings are refused with what is wrong, before anything runs.

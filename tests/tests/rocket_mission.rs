@@ -5,7 +5,6 @@
 //! refused.
 
 use flop_runtime::SVector;
-use models::rocket::campaign::descent_campaign;
 use models::rocket::landing::{base_altitude, Touchdown, LIMITS};
 use models::rocket::mission::{
     fly, Aiming, Mission, MissionResult, CUT_OFF_FASTEST, CUT_OFF_SLOWEST, FLIP_TOLERANCE, PHASES,
@@ -318,38 +317,4 @@ fn a_crosswind_does_not_keep_the_flip_from_ending() {
     let t = &result.trajectory;
     let worst_roll = t.x.iter().map(|x| x[10].abs()).fold(0.0, f64::max);
     assert!(worst_roll < 1e-3, "{worst_roll}");
-}
-
-/// The first 24 runs' counts, measured (of all 200: 25 within the limits and 200 soft
-/// unaimed, 189 and 199 aimed; `cargo run --release -p models --example
-/// rocket_mission`).
-const LANDED_UNAIMED: usize = 1;
-const SOFT_UNAIMED: usize = 24;
-const LANDED_AIMED: usize = 23;
-const SOFT_AIMED: usize = 24;
-/// The aimed campaign's worst miss (m), measured: 57.8 (the unaimed's 3,127).
-const WORST_MISS_AIMED: f64 = 60.0;
-
-/// A seeded campaign of whole descents (`rocket::campaign::descent_campaign`: a wind of
-/// 0-50 km/h from any direction at every height, the dry mass ±5 %, the drag ±20 %, the
-/// thrust ±3 %), the entry burn unaimed and aimed. Of 200 (`cargo run --release -p models
-/// --example rocket_mission`): unaimed, 25 within the limits and 175 soft off the pad
-/// (median miss 705 m); aimed, 189 within the limits (94.5 %), 10 soft off the pad and 1
-/// not soft (it stopped 3 m over the ground, climbed away and ran dry; median miss of all
-/// 10.5 m). Before the descent steered by the prediction,
-/// aimed: 8 within, 191 soft off the pad (median 203 m), 1 not soft.
-#[test]
-fn a_campaign_of_24_descents() {
-    let c = descent_campaign(0, 24, Aiming::StopPoint);
-    println!("{c:?}");
-    assert_eq!(c.runs, 24);
-    assert_eq!(c.errors, 0);
-    assert_eq!(c.landed, LANDED_UNAIMED);
-    assert_eq!(c.soft, SOFT_UNAIMED);
-    let c = descent_campaign(0, 24, Aiming::Predicted);
-    println!("{c:?}");
-    assert_eq!(c.errors, 0);
-    assert_eq!(c.landed, LANDED_AIMED);
-    assert_eq!(c.soft, SOFT_AIMED);
-    assert!(c.worst[3] < WORST_MISS_AIMED, "{}", c.worst[3]);
 }

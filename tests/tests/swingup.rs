@@ -7,9 +7,7 @@
 use std::f64::consts::PI;
 
 use flop_runtime::{Controller, FlopController, Plant, SMatrix, SVector};
-use models::cartpole::{
-    self, campaign_outcome, campaign_run, figures, CartPole, Case, EnergySwingUp, Law, Run,
-};
+use models::cartpole::{self, campaign_run, figures, CartPole, Case, EnergySwingUp, Law, Run};
 
 fn run(run: Run) -> cartpole::Figures {
     match run.figures() {
@@ -89,16 +87,6 @@ fn from_three_quarters_of_pi_the_energy_method_moves_the_cart_less() {
     let energy = run(Run::from_angle(Law::Energy, 0.75 * PI));
     assert!(flop.up_at_end && energy.up_at_end);
     assert!(flop.max_travel > energy.max_travel);
-}
-
-#[test]
-fn a_hundred_run_campaign_succeeds_at_the_measured_rate() {
-    let template = Run::case(Law::Flop, Case::Hanging);
-    let ok = (0..100)
-        .filter(|&i| campaign_outcome(&template, 0, i).success())
-        .count();
-    // Measured: 100 of the first 100 (998 of 1,000 over the full campaign).
-    assert!(ok >= 97, "{ok} of 100");
 }
 
 #[test]
