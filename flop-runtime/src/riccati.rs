@@ -225,3 +225,21 @@ pub fn to_faer<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Mat<f6
 pub fn from_faer<const R: usize, const C: usize>(m: &Mat<f64>) -> SMatrix<f64, R, C> {
     SMatrix::from_fn(|i, j| m[(i, j)])
 }
+
+/// LQR for fixed sizes: P and K = R⁻¹BᵀP of the CARE, with its relative residual.
+///
+/// The old form of [`crate::lqr::lqr`] (which returns them by name, in an
+/// [`crate::lqr::Lqr`]), kept for the crates that called it.
+#[deprecated(
+    since = "0.1.0",
+    note = "use `flop_runtime::lqr::lqr`, which returns `Lqr { k, p, relative_residual }`"
+)]
+pub fn lqr<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, M, N>, f64), FlopError> {
+    let design = crate::lqr::lqr(a, b, q, r)?;
+    Ok((design.p, design.k, design.relative_residual))
+}

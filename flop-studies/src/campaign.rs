@@ -1,20 +1,11 @@
-//! One campaign engine for every study: runs in parallel (rayon), each seeded by the
-//! campaign's seed and its index alone ([`RunSeed`]), so that a run is the same alone,
-//! in any shard and in any order; progress on a terminal or as plain lines in a batch
-//! log; the figures ([`crate::report`]) and the shard files ([`crate::shard`]) read the
-//! same [`Record`]s.
-
-use std::io::{IsTerminal, Write};
-use std::ops::Range;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
-use std::time::{Duration, Instant};
+//! What a campaign is, for every study: each run seeded by the campaign's seed and its
+//! index alone ([`RunSeed`]), so that a run is the same alone, in any shard and in any
+//! order; what a study's campaign draws, measures and counts as a success
+//! ([`CampaignPlan`]); how a run ended ([`Record`]), which the runs
+//! ([`crate::runs`]), the figures ([`crate::report`]) and the shard files
+//! ([`crate::shard`]) share.
 
 use rand::SeedableRng;
-use rayon::prelude::*;
-
-use crate::scenario::Loaded;
-use crate::study::Study;
 
 /// The most runs one campaign may have: each run's record is kept in memory for the
 /// statistics (about 100 bytes with a few metrics), so ten million runs take about a
@@ -130,7 +121,7 @@ pub struct CampaignPlan {
 pub struct Record {
     /// The run's index.
     pub index: u64,
-    /// A fingerprint of the run's drawn scenario ([`crate::shard::fingerprint`] of its
+    /// A fingerprint of the run's drawn scenario ([`fingerprint`] of its
     /// TOML), so that a merge can check that a shard drew what this build draws.
     pub draw: String,
     /// Whether it met the success criterion.
@@ -146,153 +137,16 @@ pub struct Record {
 /// The verdict of a run that stopped with an error.
 pub const ERROR_VERDICT: &str = "error";
 
-/// Flies the runs `range` of the campaign seeded `seed` round `loaded`, in parallel,
-/// reporting progress; the records in index order.
-pub fn fly<T: Study>(
-    study: &T,
-    loaded: &Loaded<T::Scenario>,
-    plan: &CampaignPlan,
-    seed: u64,
-    range: Range<u64>,
-) -> Vec<Record> {
-    let progress = Progress::new(study.about().name, range.end - range.start);
-    let records = range
-        .into_par_iter()
-        .map(|index| {
-            let record = one(study, loaded, plan, RunSeed { base: seed, index });
-            progress.tick();
-            record
-        })
-        .collect();
-    progress.finish();
-    records
-}
-
-/// The drawn scenario of run `run` and its fingerprint.
-pub fn drawn<T: Study>(
-    study: &T,
-    loaded: &Loaded<T::Scenario>,
-    run: RunSeed,
-) -> (T::Scenario, String) {
-    let scenario = study.draw(&loaded.scenario, run);
-    let text = toml::to_string(&scenario).unwrap_or_default();
-    (scenario, crate::shard::fingerprint(&text))
-}
-
-/// Flies one run and records it.
-fn one<T: Study>(
-    study: &T,
-    loaded: &Loaded<T::Scenario>,
-    plan: &CampaignPlan,
-    run: RunSeed,
-) -> Record {
-    let (scenario, draw) = drawn(study, loaded, run);
-    let failed = |message: String| Record {
-        index: run.index,
-        draw: draw.clone(),
-        success: false,
-        verdict: ERROR_VERDICT.into(),
-        values: vec![None; plan.metrics.len()],
-        error: Some(message),
-    };
-    if let Err(e) = crate::scenario::check_drawn(study, &scenario) {
-        return failed(format!("the drawn scenario is refused: {e}"));
+/// A 64-bit FNV-1a hash of `text`, in hex: shards of different scenarios must not
+/// be merged. (Hand-written: eight lines, where a hashing crate would be a dependency
+/// for one call; it needs to detect mistakes, not resist attacks.)
+pub fn fingerprint(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
     }
-    match study.outcome(&scenario) {
-        Err(e) => failed(e.to_string()),
-        Ok(o) if o.values.len() != plan.metrics.len() => failed(format!(
-            "the study measured {} values, its campaign has {} metrics",
-            o.values.len(),
-            plan.metrics.len()
-        )),
-        Ok(o) => match o.values.iter().flatten().find(|v| !v.is_finite()) {
-            Some(v) => failed(format!("the run measured a value that is not finite ({v})")),
-            None => Record {
-                index: run.index,
-                draw,
-                success: o.success,
-                verdict: o.verdict.into(),
-                values: o.values,
-                error: None,
-            },
-        },
-    }
-}
-
-/// A campaign's progress: a bar on a terminal (stderr), else a plain line every tenth
-/// of the runs or every 30 s, whichever comes first (a batch log). Nothing here can
-/// stop the campaign: a failure to print is ignored.
-pub struct Progress {
-    bar: Option<indicatif::ProgressBar>,
-    plain: Option<Plain>,
-}
-
-struct Plain {
-    name: &'static str,
-    total: u64,
-    done: AtomicU64,
-    start: Instant,
-    last: Mutex<(Instant, u64)>,
-}
-
-impl Progress {
-    /// The progress of `total` runs of study `name`.
-    pub fn new(name: &'static str, total: u64) -> Self {
-        if std::io::stderr().is_terminal() {
-            Progress {
-                bar: Some(crate::output::progress_bar(total)),
-                plain: None,
-            }
-        } else {
-            let now = Instant::now();
-            Progress {
-                bar: None,
-                plain: Some(Plain {
-                    name,
-                    total,
-                    done: AtomicU64::new(0),
-                    start: now,
-                    last: Mutex::new((now, 0)),
-                }),
-            }
-        }
-    }
-
-    /// One more run done.
-    pub fn tick(&self) {
-        if let Some(bar) = &self.bar {
-            bar.inc(1);
-        }
-        if let Some(p) = &self.plain {
-            let done = p.done.fetch_add(1, Ordering::Relaxed) + 1;
-            let Ok(mut last) = p.last.lock() else { return };
-            let step = (p.total / 10).max(1);
-            // Quiet for a campaign of a few seconds; then every tenth or every 30 s.
-            let started = p.start.elapsed() >= Duration::from_secs(5);
-            let due =
-                started && (done - last.1 >= step || last.0.elapsed() >= Duration::from_secs(30));
-            if due && done < p.total {
-                *last = (Instant::now(), done);
-                let elapsed = p.start.elapsed().as_secs_f64();
-                let left = elapsed / done as f64 * (p.total - done) as f64;
-                let _ = writeln!(
-                    std::io::stderr(),
-                    "{}: {done} of {} runs, {:.0} s, about {:.0} s left",
-                    p.name,
-                    p.total,
-                    elapsed,
-                    left
-                );
-            }
-        }
-    }
-
-    /// The campaign is done: the bar is cleared.
-    pub fn finish(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
-        }
-    }
+    format!("{h:016x}")
 }
 
 #[cfg(test)]

@@ -127,7 +127,7 @@ pub enum StudyError {
     Run(String),
     /// A shard file that cannot be merged.
     #[error(transparent)]
-    Shard(#[from] crate::shard::ShardError),
+    Shard(#[from] ShardError),
     /// Writing a result failed.
     #[error("{0}")]
     Output(String),
@@ -161,4 +161,16 @@ impl From<Setting> for StudyError {
             message: s.message,
         })
     }
+}
+
+/// A shard file that cannot be used: where and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{file}{}: {message}", line.map_or(String::new(), |l| format!(":{l}")))]
+pub struct ShardError {
+    /// The file (or the files, for a mismatch between two).
+    pub file: String,
+    /// The 1-based line, when one line is at fault.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
 }

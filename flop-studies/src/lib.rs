@@ -10,8 +10,8 @@
 //! - scenario files ([`scenario`]): a named scenario with a TOML file merged over it
 //!   key by key, `--print-config`, errors at file:line:column with the key and the
 //!   allowed range, nothing written when a run is refused;
-//! - campaigns ([`campaign`]): in parallel, every run seeded by the campaign's seed and
-//!   its index alone, progress on a terminal or as plain lines in a batch log;
+//! - campaigns ([`campaign`], [`runs`]): in parallel, every run seeded by the campaign's
+//!   seed and its index alone, progress on a terminal or as plain lines in a batch log;
 //! - their figures ([`report`]): success rates with 95 % Wilson intervals, quantiles,
 //!   the worst runs with the command that replays each, whether the seeds are held out
 //!   from those the study was tuned on, a CSV per run and a histogram per metric;
@@ -31,9 +31,11 @@ pub mod campaign;
 pub mod cli;
 pub mod error;
 pub mod expand;
+pub mod files;
 pub mod output;
 pub mod plot;
 pub mod report;
+pub mod runs;
 pub mod scenario;
 pub mod shard;
 pub mod study;
@@ -52,7 +54,7 @@ pub use verbs::{AnyStudy, Command, Offers, Target};
 /// The [`PlantInfo`] of a generated plant type: its name, its state and input names,
 /// and the source of its `plant!` invocation (for `expand`).
 ///
-/// ```ignore
+/// ```text
 /// const CARTPOLE: PlantInfo = flop_studies::plant_info!(CartPole, include_str!("../cartpole.rs"));
 /// ```
 #[macro_export]

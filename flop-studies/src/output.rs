@@ -19,6 +19,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use flop_runtime::{Plant, Trajectory};
 
+use crate::files::stage;
+pub use crate::files::write_atomic;
+
 /// Set once stdout has been found closed or failing: the rest of the printed output is
 /// dropped.
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
@@ -113,39 +116,6 @@ pub fn prepare_dir(dir: &Path) -> Result<(), String> {
             "cannot write in the output directory {}: {e}; {advice}",
             dir.display()
         )
-    })
-}
-
-/// The temporary name of `path` while it is written: hidden, in the same directory
-/// (so that renaming it into place is atomic), and unique to this process.
-fn temporary(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
-}
-
-/// Writes `bytes` to a temporary file next to `path`, synced, and returns its path.
-fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf, String> {
-    let tmp = temporary(path);
-    let written = std::fs::File::create(&tmp).and_then(|mut f| {
-        f.write_all(bytes)?;
-        f.sync_all()
-    });
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(format!("{}: {e}", path.display()));
-    }
-    Ok(tmp)
-}
-
-/// Writes `bytes` to `path` through a temporary file renamed into place: `path` is then
-/// either its old self or complete, never half-written.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let tmp = stage(path, bytes)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("{}: {e}", path.display())
     })
 }
 

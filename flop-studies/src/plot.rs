@@ -23,7 +23,7 @@ const COLOURS: [RGBColor; 6] = [
 ];
 
 /// Writes a chart of `series` to `path` (SVG, 800 × 450), through a temporary file
-/// renamed into place ([`crate::output::write_atomic`]).
+/// renamed into place ([`crate::files::write_atomic`]).
 pub fn line_chart(
     path: &Path,
     title: &str,
@@ -32,7 +32,7 @@ pub fn line_chart(
     series: &[Series],
 ) -> Result<(), String> {
     let svg = line_chart_svg(title, x_label, y_label, series).map_err(|e| in_file(path, e))?;
-    crate::output::write_atomic(path, svg.as_bytes())
+    crate::files::write_atomic(path, svg.as_bytes())
 }
 
 /// The chart [`line_chart`] writes, as SVG text.
@@ -61,7 +61,7 @@ fn in_file(path: &Path, e: String) -> String {
 /// both axes so that circles look round.
 pub fn path_chart(path: &Path, title: &str, series: &[Series]) -> Result<(), String> {
     let svg = path_chart_svg(title, series).map_err(|e| in_file(path, e))?;
-    crate::output::write_atomic(path, svg.as_bytes())
+    crate::files::write_atomic(path, svg.as_bytes())
 }
 
 /// The chart [`path_chart`] writes, as SVG text.
@@ -163,7 +163,7 @@ fn draw(
 }
 
 /// Writes a histogram of `values` in `bins` equal bins to `path` (SVG), through a
-/// temporary file renamed into place ([`crate::output::write_atomic`]).
+/// temporary file renamed into place ([`crate::files::write_atomic`]).
 pub fn histogram(
     path: &Path,
     title: &str,
@@ -172,7 +172,7 @@ pub fn histogram(
     bins: usize,
 ) -> Result<(), String> {
     let svg = histogram_svg(title, x_label, values, bins).map_err(|e| in_file(path, e))?;
-    crate::output::write_atomic(path, svg.as_bytes())
+    crate::files::write_atomic(path, svg.as_bytes())
 }
 
 /// The histogram [`histogram`] writes, as SVG text.

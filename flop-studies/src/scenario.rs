@@ -71,7 +71,7 @@ pub fn load<T: Study>(
     let Some(source) = source else {
         let name = base_name(study, name)?;
         let scenario = builtin(study, name)?;
-        check_whole(study, &scenario, name, None)?;
+        check_whole(study, &scenario, name)?;
         return Ok(Loaded {
             name,
             scenario,
@@ -294,12 +294,7 @@ fn builtin<T: Study>(study: &T, name: &'static str) -> Result<T::Scenario, Study
 }
 
 /// Checks a built-in scenario (no file): what a study's own defaults must pass too.
-fn check_whole<T: Study>(
-    study: &T,
-    scenario: &T::Scenario,
-    name: &str,
-    _: Option<()>,
-) -> Result<(), StudyError> {
+fn check_whole<T: Study>(study: &T, scenario: &T::Scenario, name: &str) -> Result<(), StudyError> {
     check_drawn(study, scenario).map_err(|s| {
         StudyError::Config(ConfigError {
             file: format!("the built-in scenario `{name}`"),

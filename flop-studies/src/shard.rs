@@ -25,19 +25,9 @@
 use std::ops::Range;
 use std::path::Path;
 
+pub use crate::campaign::fingerprint;
 use crate::campaign::{Record, MAX_RUNS};
-
-/// A shard file that cannot be used: where and why.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{file}{}: {message}", line.map_or(String::new(), |l| format!(":{l}")))]
-pub struct ShardError {
-    /// The file (or the files, for a mismatch between two).
-    pub file: String,
-    /// The 1-based line, when one line is at fault.
-    pub line: Option<usize>,
-    /// What is wrong.
-    pub message: String,
-}
+pub use crate::error::ShardError;
 
 /// The i-th of n shares of a campaign (0-based, as Kubernetes' `JOB_COMPLETION_INDEX`;
 /// Slurm's `SLURM_ARRAY_TASK_ID` counts from what the array says, `--array=0-7`).
@@ -93,18 +83,6 @@ pub struct Header {
     pub seed: u64,
     /// This file's share.
     pub shard: Shard,
-}
-
-/// A 64-bit FNV-1a hash of `text`, in hex: shards of different scenarios must not
-/// be merged. (Hand-written: eight lines, where a hashing crate would be a dependency
-/// for one call; it needs to detect mistakes, not resist attacks.)
-pub fn fingerprint(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
 }
 
 /// The column line of a campaign with these metric keys.

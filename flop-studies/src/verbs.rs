@@ -1,12 +1,13 @@
 //! The verbs of `flop` for any study: one load-then-dispatch for each, and
 //! [`AnyStudy`], the study behind a trait object so that one list holds every study.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use crate::campaign::{self, CampaignPlan, RunSeed, MAX_RUNS};
+use crate::campaign::{CampaignPlan, RunSeed, MAX_RUNS};
 use crate::error::StudyError;
 use crate::output::Output;
 use crate::report::{self, Context};
+use crate::runs;
 use crate::say;
 use crate::scenario::{self, Loaded, Source};
 use crate::shard::{self, Header, Shard};
@@ -155,11 +156,11 @@ fn run<T: Study>(
     let loaded = match replay {
         None => loaded,
         Some(run) => {
-            let plan = study
+            study
                 .campaign(&loaded.scenario)
                 .map_err(|reason| study.refuse("run --run", &reason))?;
-            check_replay(&plan, run)?;
-            let (scenario, _) = campaign::drawn(study, &loaded, run);
+            check_replay(run)?;
+            let (scenario, _) = runs::drawn(study, &loaded, run);
             scenario::check_drawn(study, &scenario)?;
             say!(
                 "run {} of the {} campaign of `{}` seeded {}",
@@ -181,7 +182,7 @@ fn run<T: Study>(
 }
 
 /// A replayed run's index within the campaign's bounds.
-fn check_replay(_: &CampaignPlan, run: RunSeed) -> Result<(), StudyError> {
+fn check_replay(run: RunSeed) -> Result<(), StudyError> {
     if run.index >= MAX_RUNS {
         return Err(StudyError::Option {
             option: "--run",
@@ -257,13 +258,13 @@ fn sweep<T: Study>(
     let mut out = output(study, target, loaded.name)?;
     match shard {
         None => {
-            let records = campaign::fly(study, &loaded, &plan, seed, 0..runs);
+            let records = runs::fly(study, &loaded, &plan, seed, 0..runs);
             let cx = context(study, program, &loaded, runs, seed);
             report::report(&plan, &cx, &records, &mut out)?;
         }
         Some(s) => {
             let range = s.range(runs);
-            let records = campaign::fly(study, &loaded, &plan, seed, range.clone());
+            let records = runs::fly(study, &loaded, &plan, seed, range.clone());
             let header = Header {
                 model: study.about().name.to_string(),
                 scenario: loaded.name.to_string(),
@@ -349,7 +350,7 @@ fn merge<T: Study>(
     }
     // Each run's draw is this build's: the shards drew the same scenarios.
     for r in &records {
-        let (_, draw) = campaign::drawn(
+        let (_, draw) = runs::drawn(
             study,
             &loaded,
             RunSeed {
@@ -441,9 +442,4 @@ pub fn find<'a>(studies: &[&'a dyn AnyStudy], name: &str) -> Result<&'a dyn AnyS
                 .collect::<Vec<_>>()
                 .join(", "),
         })
-}
-
-/// Where a command's files go, for messages: `DIR/STUDY/SCENARIO`.
-pub fn results_dir(out: &Path, study: &str, scenario: &str) -> PathBuf {
-    out.join(study).join(scenario)
 }

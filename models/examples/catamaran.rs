@@ -14,11 +14,11 @@ use flop_studies::Output;
 use models::catamaran::baseline::LineOfSight;
 use models::catamaran::campaign::{campaign, MARGIN};
 use models::catamaran::flight::{run_with, Pilot};
-use models::catamaran::mission::{Mission, Outcome};
+use models::catamaran::mission::{Mission, MissionOutcome};
 use models::studies::catamaran::{stage_path, stage_time_plots};
 
 /// The figures of a run, printed.
-fn report(name: &str, mission: &Mission, outcome: &Outcome) {
+fn report(name: &str, mission: &Mission, outcome: &MissionOutcome) {
     let arrival = outcome
         .arrival
         .map_or("not reached".to_string(), |t| format!("{t:.1} s"));
@@ -36,7 +36,7 @@ fn report(name: &str, mission: &Mission, outcome: &Outcome) {
 
 /// The thesis mission's own figures: the cruise, the sway, the heading's swings, the
 /// commands.
-fn thesis_figures(outcome: &Outcome) {
+fn thesis_figures(outcome: &MissionOutcome) {
     let Some(arrival) = outcome.arrival else {
         return;
     };

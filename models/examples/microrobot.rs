@@ -8,7 +8,7 @@
 //! ```
 
 use flop_studies::Output;
-use models::microrobot::mission::{fly_mission, Mission, Outcome, Route};
+use models::microrobot::mission::{fly_mission, Mission, RobotOutcome, Route};
 use models::microrobot::Design;
 use models::studies::microrobot::stage_plots;
 
@@ -39,13 +39,13 @@ fn main() -> Result<(), String> {
             let outcome = fly_mission(&mission).map_err(|e| e.to_string())?;
             let (pitch, yaw) = outcome.attitude_errors();
             let what = match &outcome {
-                Outcome::Waypoints(w) => format!(
+                RobotOutcome::Waypoints(w) => format!(
                     "closest approaches {:.2}-{:.2} mm, final {:.2} mm",
                     w.misses.iter().copied().fold(f64::INFINITY, f64::min),
                     w.misses.iter().copied().fold(0.0, f64::max),
                     w.final_miss
                 ),
-                Outcome::Path(p) => format!(
+                RobotOutcome::Path(p) => format!(
                     "RMS {:.2} mm, max {:.2}, final {:.2} ({:.2} below)",
                     p.rms_error, p.max_error, p.final_error, p.final_below
                 ),

@@ -16,13 +16,20 @@ use std::io::Write;
 use std::path::Path;
 
 use models::car::campaign::{campaign, Sight};
-use models::car::obstacles::{corner_obstacle, run, run_estimated, scenarios, Outcome, Scenario};
+use models::car::obstacles::{
+    corner_obstacle, run, run_estimated, scenarios, ObstacleOutcome, ObstacleScenario,
+};
 use models::car::traffic::{footprint_distance, Motion, UP};
 use models::plot::{line_chart, Series};
 
 /// Two plots of a run: both cars' lateral offsets along the road with the lane lines,
 /// and the distance between them with our speed, over time.
-fn plots(dir: &Path, name: &str, scenario: &Scenario, outcome: &Outcome) -> Result<(), String> {
+fn plots(
+    dir: &Path,
+    name: &str,
+    scenario: &ObstacleScenario,
+    outcome: &ObstacleOutcome,
+) -> Result<(), String> {
     let road = &scenario.road;
     let every = 40; // 10 ms
     let samples = || {
@@ -105,7 +112,7 @@ fn plots(dir: &Path, name: &str, scenario: &Scenario, outcome: &Outcome) -> Resu
 }
 
 /// One row of the table; `estimate` the estimate's RMS and worst position error.
-fn row(name: &str, outcome: &Outcome, estimate: Option<(f64, f64)>) -> String {
+fn row(name: &str, outcome: &ObstacleOutcome, estimate: Option<(f64, f64)>) -> String {
     let seen = outcome
         .detected_at
         .map_or("never".to_string(), |t| format!("{t:.2} s"));

@@ -648,25 +648,29 @@ pub fn campaign_run(template: &Run, seed: u64, index: u64) -> Run {
 
 /// The outcome of one campaign run.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Outcome {
+pub enum CampaignOutcome {
     /// The run finished; its figures.
     Finished(Figures),
     /// The simulation stopped with an error (a non-finite state or a singular law).
     Failed,
 }
 
-impl Outcome {
+impl CampaignOutcome {
     /// The success criterion: in the upright band for the last 2 s of the run.
     pub fn success(&self) -> bool {
-        matches!(self, Outcome::Finished(f) if f.up_at_end)
+        matches!(self, CampaignOutcome::Finished(f) if f.up_at_end)
     }
 }
 
+/// The old name of [`CampaignOutcome`].
+#[deprecated(since = "0.1.0", note = "renamed `CampaignOutcome`")]
+pub type Outcome = CampaignOutcome;
+
 /// Runs and scores campaign run `index` (see [`campaign_run`]).
-pub fn campaign_outcome(template: &Run, seed: u64, index: u64) -> Outcome {
+pub fn campaign_outcome(template: &Run, seed: u64, index: u64) -> CampaignOutcome {
     match campaign_run(template, seed, index).figures() {
-        Ok((_, f)) => Outcome::Finished(f),
-        Err(_) => Outcome::Failed,
+        Ok((_, f)) => CampaignOutcome::Finished(f),
+        Err(_) => CampaignOutcome::Failed,
     }
 }
 

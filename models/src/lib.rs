@@ -40,6 +40,7 @@ pub mod cartpole_cli {
     pub use crate::studies::cartpole::{table_header, table_row, POSITIVE_PARAMS};
 }
 pub mod catamaran;
+pub mod checks;
 #[cfg(feature = "studies")]
 #[deprecated(
     since = "0.1.0",

@@ -14,7 +14,7 @@
 
 use flop_studies::report::Rate;
 use flop_studies::scenario::{self, Source};
-use flop_studies::{campaign, CampaignPlan, Study};
+use flop_studies::{runs, CampaignPlan, Study};
 use models::studies::car::CarStudy;
 use models::studies::cartpole::CartPoleStudy;
 use models::studies::catamaran::CatamaranStudy;
@@ -38,7 +38,7 @@ fn rate<T: Study>(study: &T, name: &str, config: &str, seed: u64, runs: u64) -> 
             "{name}: a figure on the tuning seeds is not held out"
         );
     }
-    let records = campaign::fly(study, &loaded, &plan, seed, 0..runs);
+    let records = runs::fly(study, &loaded, &plan, seed, 0..runs);
     let errors: Vec<&String> = records.iter().filter_map(|r| r.error.as_ref()).collect();
     assert!(
         errors.is_empty(),

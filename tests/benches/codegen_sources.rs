@@ -130,27 +130,27 @@ pub fn plants() -> Vec<Source> {
             m: analysis.model.inputs.len(),
         });
     };
-    for (file, source) in [
-        ("scalar", include_str!("../../models/src/scalar.rs")),
-        ("cartpole", include_str!("../../models/src/cartpole.rs")),
-        ("car", include_str!("../../models/src/car/plants.rs")),
-        ("rigid13", include_str!("../tests/common/rigid_body.rs")),
-        (
-            "catamaran",
-            include_str!("../../models/src/catamaran/plant.rs"),
-        ),
-        ("bodies", include_str!("../../models/src/rigid_bodies.rs")),
-    ] {
-        for (name, tokens) in invocations(source) {
-            // The car's and the rigid bodies' files hold two plants each: each is
-            // labelled by its own name.
-            let label = if file == "car" || file == "bodies" {
-                name.to_lowercase()
+    // Every plant of every study (the registry), labelled by its study's name, or by its
+    // own where a study has several.
+    for study in models::studies::all() {
+        let plants = study.about().plants;
+        for plant in plants {
+            let label = if plants.len() == 1 {
+                study.about().name.to_string()
             } else {
-                file.to_string()
+                plant.name.to_lowercase()
             };
+            let tokens = invocations(plant.source)
+                .into_iter()
+                .find(|(name, _)| name == plant.name)
+                .map(|(_, tokens)| tokens)
+                .unwrap_or_else(|| panic!("{label}: no plant {} in its source", plant.name));
             push(label, tokens);
         }
+    }
+    // The 13-state rigid body of the tests, the point of the size trends.
+    for (_, tokens) in invocations(include_str!("../tests/common/rigid_body.rs")) {
+        push("rigid13".to_string(), tokens);
     }
     push("cartpole_lit".to_string(), cartpole_literal());
     for n in [2, 4, 8, 13, 16, 24] {

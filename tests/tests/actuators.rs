@@ -1,7 +1,7 @@
 //! Actuator declarations (thesis eq 85-89): an input that enters nonlinearly becomes a
 //! state driven by a new command input.
 
-mod common;
+use crate::common;
 
 use common::oracle::{check_model, uniform, Transcribed};
 use flop_runtime::{plant, simulate, FlopController, Plant, SVector, SimConfig};

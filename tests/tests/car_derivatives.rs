@@ -2,7 +2,7 @@
 //! (1e-12, relative with a floor of 1) and central finite differences (1e-6), at random
 //! points, from the independent transcription in `common/car.rs`.
 
-mod common;
+use crate::common;
 
 use common::oracle::check_model;
 use models::car::bike::Bike;

@@ -2,7 +2,7 @@
 //! derivatives against num-dual and central differences, what its data make of it (top
 //! speed, bollard thrust, the turn's sense), a smooth standstill, and eq 125's sign.
 
-mod common;
+use crate::common;
 
 use common::oracle::check_model;
 use flop_runtime::{Plant, SVector};

@@ -5,7 +5,7 @@
 use models::catamaran::baseline::LineOfSight;
 use models::catamaran::campaign::{drawn, MARGIN};
 use models::catamaran::flight::{run, run_with, Pilot};
-use models::catamaran::mission::{Mission, ShipTerm};
+use models::catamaran::mission::{Mission, MissionError, ShipTerm};
 
 /// The craft reaches the target in 181 s (measured 181.3 s), keeps its outline 32 m from
 /// the first hull and 17 m from the second (asserted: > 25 m and > 12 m), cruises at 8.6
@@ -91,35 +91,49 @@ fn the_position_based_variant_reaches_the_target_wider_of_the_ships() {
     assert_eq!(run(&mission).unwrap().clearance[0], 0.0);
 }
 
-/// Bad missions are refused with what is wrong, before anything runs.
+/// Bad missions are refused before anything runs, with the setting at fault named by
+/// its key and what is allowed.
 #[test]
 fn bad_missions_are_refused_with_what_is_wrong() {
-    let refused = |change: &dyn Fn(&mut Mission), expected: &str| {
+    let refused = |change: &dyn Fn(&mut Mission), key: &str, says: &str| {
         let mut mission = Mission::thesis();
         change(&mut mission);
-        let e = run(&mission).unwrap_err().to_string();
-        assert!(e.contains(expected), "{e}");
+        match run(&mission).unwrap_err() {
+            MissionError::Setting(b) => {
+                assert_eq!(b.key, key, "{b}");
+                assert!(b.message.contains(says), "{b}");
+            }
+            other => panic!("{key}: {other}"),
+        }
     };
-    refused(&|m| m.target.0 = f64::NAN, "target");
-    refused(&|m| m.start_heading = f64::INFINITY, "start heading");
-    refused(&|m| m.ships[0].length = 0.0, "ship 1");
-    refused(&|m| m.ships[0].speed = 1e300, "at most 20 m/s");
-    refused(&|m| m.ships[1].beam = 1e9, "ship 2");
-    refused(&|m| m.start.1 = f64::NAN, "start must be finite");
-    refused(&|m| m.current = (6.0, 0.0), "current");
-    refused(&|m| m.wind = (f64::NAN, 0.0), "wind");
-    refused(&|m| m.ships[1].x = f64::NAN, "ship 2");
-    refused(&|m| m.arrival_radius = -1.0, "arrival radius");
-    refused(&|m| m.ship_weight = f64::NAN, "height");
-    refused(&|m| m.width_factor = 0.0, "width");
-    refused(&|m| m.horizon = 1e9, "horizon");
+    refused(&|m| m.target.0 = f64::NAN, "target[0]", "finite");
     refused(
-        &|m| {
-            let ship = m.ships[0];
-            m.ships.push(ship);
-        },
-        "2 ships",
+        &|m| m.start_heading = f64::INFINITY,
+        "start_heading",
+        "finite",
     );
+    refused(&|m| m.ships[0].length = 0.0, "ships[0].length", "above 0");
+    refused(
+        &|m| m.ships[0].speed = 1e300,
+        "ships[0].speed",
+        "-20-20 m/s",
+    );
+    refused(&|m| m.ships[1].beam = 1e9, "ships[1].beam", "at most 100 m");
+    refused(&|m| m.start.1 = f64::NAN, "start[1]", "finite");
+    refused(&|m| m.current = (6.0, 0.0), "current", "at most 5 m/s");
+    refused(&|m| m.wind = (f64::NAN, 0.0), "wind", "at most 30 m/s");
+    refused(&|m| m.ships[1].x = f64::NAN, "ships[1].x", "finite");
+    refused(&|m| m.arrival_radius = -1.0, "arrival_radius", "above 0");
+    refused(&|m| m.ship_weight = f64::NAN, "ship_weight", "≥ 0");
+    refused(&|m| m.width_factor = 0.0, "width_factor", "> 0");
+    refused(&|m| m.horizon = 1e9, "horizon", "at most 3600 s");
+    let mut three = Mission::thesis();
+    let ship = three.ships[0];
+    three.ships.push(ship);
+    assert!(matches!(
+        run(&three).unwrap_err(),
+        MissionError::TooManyShips(3)
+    ));
 }
 
 /// The ships under way across the route at 2 m/s ([`Mission::moving`]), their positions

@@ -1,12 +1,12 @@
 //! The FLOP law (thesis eq 84) against the equations it solves, the scalar LQR
 //! equivalence of thesis §2.4, and the typed errors of bad tuning and bad states.
 
+use crate::common;
 use flop_runtime::angles::plant_near_target;
 use flop_runtime::lqr::scalar_lqr_gain;
 use flop_runtime::{
     plant, CostSpec, FlopController, FlopError, InputLinearisation, Plant, SMatrix, SVector,
 };
-mod common;
 
 use common::lever::Lever;
 use models::cartpole::CartPole;

@@ -1,7 +1,7 @@
 //! Every generated derivative of every model against num-dual (1e-12, relative with a
 //! floor of 1) and against central finite differences (1e-6), at random points.
 
-mod common;
+use crate::common;
 
 use common::oracle::{check_model, uniform, Transcribed};
 use flop_runtime::{plant, SVector};

@@ -6,7 +6,7 @@ use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
 use std::cell::Cell;
 use std::str::FromStr;
 
-mod common;
+use crate::common;
 
 /// Token texts mutations draw from: DSL keywords, names, operators and oddities.
 const POOL: &[&str] = &[
@@ -216,7 +216,8 @@ fn expands_cleanly(text: &str) -> Result<(), TestCaseError> {
 }
 
 /// Runs `strategy` until `target` cases have reached the engine (FLOP_FUZZ_CASES
-/// overrides it), and asserts they all passed.
+/// overrides it: `.ci/run` runs 120,000 of each after the test suite's quick tier of
+/// 25,000 and 5,000), and asserts they all passed.
 fn run<S: Strategy>(
     target: usize,
     strategy: S,
@@ -259,7 +260,7 @@ fn run<S: Strategy>(
 fn mutated_plants_never_panic() {
     let seeds = seeds();
     let strategy = (0usize..seeds.len(), prop::collection::vec(mutation(), 1..6));
-    run(100_000, strategy, |(seed, muts)| {
+    run(25_000, strategy, |(seed, muts)| {
         let toks = pieces(&seeds[seed]);
         expands_cleanly(&apply(toks, &muts).join(" "))
     });
@@ -268,7 +269,7 @@ fn mutated_plants_never_panic() {
 #[test]
 fn random_token_soup_never_panics() {
     run(
-        20_000,
+        5_000,
         prop::collection::vec(any::<usize>(), 0..40),
         |picks| {
             let text = picks

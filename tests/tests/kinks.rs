@@ -2,7 +2,7 @@
 //! "Kinks"): against num-dual away from them, and at them against the limits derived
 //! by hand, where a product is smooth although a factor is not.
 
-mod common;
+use crate::common;
 
 use common::oracle::{check_model, uniform, Transcribed};
 use flop_runtime::{plant, Plant, SMatrix, SVector};

@@ -9,7 +9,7 @@ use flop_runtime::{
 };
 use models::cartpole::CartPole;
 
-mod common;
+use crate::common;
 use common::linear::LinearPlant;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};

@@ -7,7 +7,7 @@ use flop_runtime::lqr::{linearise, lqr_matched_g};
 use flop_runtime::{lqr_design, CostSpec, FlopController, FlopError, Plant, SMatrix, SVector};
 use models::cartpole::CartPole;
 
-mod common;
+use crate::common;
 use common::linear::LinearPlant;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -248,4 +248,17 @@ fn controllability_of_non_finite_data_is_a_typed_error() {
         controllability_rank(&a, &b, 1e-10),
         Err(FlopError::NonFiniteSetting { .. })
     ));
+}
+
+/// `riccati::lqr`, the old form a user's crate called before `lqr::lqr`, still builds
+/// and gives the same P and K.
+#[test]
+#[allow(deprecated)]
+fn the_old_riccati_lqr_gives_the_new_ones_answer() {
+    let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, 0.0);
+    let b = SMatrix::<f64, 2, 1>::new(0.0, 1.0);
+    let (q, r) = (SMatrix::identity(), SMatrix::identity());
+    let (p, k, residual) = flop_runtime::riccati::lqr(&a, &b, &q, &r).unwrap();
+    let new = flop_runtime::lqr::lqr(&a, &b, &q, &r).unwrap();
+    assert_eq!((p, k, residual), (new.p, new.k, new.relative_residual));
 }

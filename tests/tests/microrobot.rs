@@ -2,7 +2,7 @@
 //! differences, the controllability ranks of eq 151, the resting pitch, and FLOP
 //! following the waypoints and the Bézier paths at 10 Hz within the force's norm.
 
-mod common;
+use crate::common;
 
 use common::microrobot::exercised;
 use common::oracle::check_model;

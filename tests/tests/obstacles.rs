@@ -5,12 +5,13 @@
 //! `cargo run --release -p models --example obstacles`.
 
 use models::car::obstacles::{
-    corner_obstacle, crossing, frontal, pose, rear_end, run, run_estimated, Outcome, Road, Scenario,
+    corner_obstacle, crossing, frontal, pose, rear_end, run, run_estimated, ObstacleOutcome,
+    ObstacleScenario, Road, RunError,
 };
 use models::car::traffic::{Motion, Pose, RADAR, UP};
 
 /// The scenario with the parked car at arc length `s` (m) along our lane.
-fn parked_at(s: f64) -> Scenario {
+fn parked_at(s: f64) -> ObstacleScenario {
     let mut scenario = corner_obstacle();
     scenario.other = Motion::Parked(scenario.road.pose_at(s, 0.0));
     scenario
@@ -40,7 +41,12 @@ fn the_car_steers_round_a_parked_car_on_the_corner_and_rejoins_its_lane() {
 /// No contact with at least `clearance` (m) between the footprints; back in the lane
 /// within `back_within` seconds of leaving it, near its centre and at the cruise speed
 /// at the end.
-fn passes_and_rejoins(scenario: &Scenario, outcome: &Outcome, clearance: f64, back_within: f64) {
+fn passes_and_rejoins(
+    scenario: &ObstacleScenario,
+    outcome: &ObstacleOutcome,
+    clearance: f64,
+    back_within: f64,
+) {
     assert!(outcome.success());
     assert!(
         outcome.min_distance > clearance,
@@ -124,7 +130,7 @@ fn the_car_yields_to_a_red_light_runner_and_keeps_its_lane() {
 }
 
 /// The runner at (x, y) at t = 0, heading `heading`, at `speed`.
-fn runner(x: f64, y: f64, heading: f64, speed: f64) -> Scenario {
+fn runner(x: f64, y: f64, heading: f64, speed: f64) -> ObstacleScenario {
     let mut scenario = crossing();
     scenario.other = Motion::Straight {
         start: Pose { x, y, heading },
@@ -304,32 +310,44 @@ fn through_the_sensors_and_the_estimator_the_scenarios_hold() {
     }
 }
 
-/// Settings the plant's parameters do not check are refused with what is wrong: a start
-/// speed of NaN or 0, a lane of no width, a bend too tight for two lanes, an infinite
-/// speed of the other car, a cruise or a yield tuned out of range; and a parameter the
-/// plant refuses (a NaN curvature) names itself.
+/// Settings the plant's parameters do not check are refused with the setting named by
+/// its key: a start speed of NaN or 0, a lane of no width, a bend too tight for two
+/// lanes, an infinite speed of the other car, a cruise or a yield tuned out of range; a
+/// parameter the plant refuses (a NaN curvature) is the controller's refusal at the
+/// first step, naming itself, and a run too long to record the simulator's.
 #[test]
 fn bad_scenarios_are_refused_with_what_is_wrong() {
-    let refused = |change: &dyn Fn(&mut Scenario), expected: &str| {
+    let error = |change: &dyn Fn(&mut ObstacleScenario)| {
         let mut scenario = corner_obstacle();
         change(&mut scenario);
-        let e = run(&scenario).unwrap_err().to_string();
-        assert!(e.contains(expected), "{e}");
+        run(&scenario).unwrap_err()
     };
-    refused(&|s| s.start_speed = f64::NAN, "start speed");
-    refused(&|s| s.start_speed = 0.0, "start speed");
-    refused(&|s| s.road.lane_width = 0.0, "lane width");
-    refused(&|s| s.road.curvature = 0.2, "cannot hold two lanes");
-    refused(&|s| s.other_speed = f64::INFINITY, "other vehicle's speed");
-    refused(&|s| s.road.curvature = f64::NAN, "road_kappa");
-    refused(&|s| s.horizon = 1e9, "samples");
-    refused(&|s| s.tuning.cruise_speed = f64::NAN, "cruise speed");
-    refused(&|s| s.tuning.w_cruise = -1.0, "cruise's weight");
-    refused(&|s| s.tuning.yield_margin = -1.0, "yield margin");
-    refused(&|s| s.tuning.w_yield = f64::NAN, "yield's speed weight");
-    refused(&|s| s.tuning.yield_floor = 0.0, "lowest yield speed");
+    let refused = |change: &dyn Fn(&mut ObstacleScenario), key: &str| match error(change) {
+        RunError::Setting(b) => assert_eq!(b.key, key, "{b}"),
+        other => panic!("{key}: {other}"),
+    };
+    refused(&|s| s.start_speed = f64::NAN, "start_speed");
+    refused(&|s| s.start_speed = 0.0, "start_speed");
+    refused(&|s| s.road.lane_width = 0.0, "road.lane_width");
+    refused(&|s| s.road.curvature = 0.2, "road.curvature");
+    refused(&|s| s.other_speed = f64::INFINITY, "other_speed");
+    refused(&|s| s.tuning.cruise_speed = f64::NAN, "tuning.cruise_speed");
+    refused(&|s| s.tuning.w_cruise = -1.0, "tuning.w_cruise");
+    refused(&|s| s.tuning.yield_margin = -1.0, "tuning.yield_margin");
+    refused(&|s| s.tuning.w_yield = f64::NAN, "tuning.w_yield");
+    refused(&|s| s.tuning.yield_floor = 0.0, "tuning.yield_floor");
     refused(
         &|s| s.tuning.yield_floor = s.tuning.cruise_speed,
-        "lowest yield speed",
+        "tuning.yield_floor",
+    );
+    let e = error(&|s| s.road.curvature = f64::NAN);
+    assert!(
+        matches!(e, RunError::Sim(_)) && e.to_string().contains("road_kappa"),
+        "{e}"
+    );
+    let e = error(&|s| s.horizon = 1e9);
+    assert!(
+        matches!(e, RunError::Sim(_)) && e.to_string().contains("samples"),
+        "{e}"
     );
 }

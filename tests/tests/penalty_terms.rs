@@ -3,7 +3,7 @@
 //! where its expression is 0/0), its gradient against finite differences and num-dual,
 //! and the terms recorded per sample and written to the CSV.
 
-mod common;
+use crate::common;
 
 use common::oracle::{check_model, uniform, Transcribed};
 use flop_runtime::{plant, simulate, Controller, FlopController, Plant, SVector, SimConfig};

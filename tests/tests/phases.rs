@@ -2,7 +2,7 @@
 //! phase passed through when its exit holds on arrival, a phase with an invalid cost
 //! refused when the schedule is built, and the phase recorded with every sample.
 
-mod common;
+use crate::common;
 
 use common::lever::{Lever, LeverParams};
 use flop_runtime::{

@@ -2,7 +2,7 @@
 //! 138-147, with round data): every derivative against num-dual and finite differences,
 //! and the re-linearised controller.
 
-mod common;
+use crate::common;
 
 use common::oracle::check_model;
 use common::rigid_body::RigidBody13;

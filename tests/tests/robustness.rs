@@ -2,8 +2,6 @@
 //! ended in a panic, unbounded memory, a NaN or a misleading error, and now ends in a
 //! typed error or a result.
 
-use std::time::Instant;
-
 use faer::Mat;
 use flop_runtime::controllability::controllability_rank;
 use flop_runtime::lqr::{lqr, scalar_lqr_gain};
@@ -38,7 +36,6 @@ fn a_run_too_long_to_record_is_refused_before_anything_is_allocated() {
     let plant = Decay::default();
     let cost = Decay::default_cost();
     let mut flop = FlopController::new(plant, cost).unwrap();
-    let started = Instant::now();
     // 1e9 s at 1 ms: 1e12 samples.
     let e = simulate(
         &plant,
@@ -71,7 +68,9 @@ fn a_run_too_long_to_record_is_refused_before_anything_is_allocated() {
         matches!(e.error, SimError::InvalidConfig(m) if m.contains("2^53")),
         "{e}"
     );
-    assert!(started.elapsed().as_secs_f64() < 1.0, "refused at once");
+    // Refused before its first sample: nothing was simulated or recorded (a check of
+    // what happened, not of how long it took: timings belong in the benches).
+    assert!(e.partial.t.is_empty() && e.partial.x.capacity() == 0);
 }
 
 #[test]

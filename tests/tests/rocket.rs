@@ -6,14 +6,14 @@
 //! attitude error's indifference to the quaternion's sign; the landing burn, calm and
 //! in wind.
 
-mod common;
+use crate::common;
 
 use common::oracle::check_model;
 use flop_runtime::{Plant, SVector};
 use models::rocket::baseline::Hoverslam;
 use models::rocket::campaign::{campaign, drawn};
 use models::rocket::flight::{run, run_with, Pilot};
-use models::rocket::landing::{Landing, LIMITS, MIN_THROTTLE};
+use models::rocket::landing::{Landing, LandingError, LIMITS, MIN_THROTTLE};
 use models::rocket::{pitched, rigid_body, Rocket, N};
 
 /// Every generated derivative (f, Φ, h, ∂(h u)/∂x, γ, the Hessian of g) at 300 random
@@ -375,24 +375,26 @@ fn a_campaign_s_landings_are_seeded() {
     assert_ne!(drawn(0, 5), drawn(1, 5));
 }
 
-/// Bad landings are refused with what is wrong, before anything runs.
+/// Bad landings are refused before anything runs, with the setting named by its key.
 #[test]
 fn bad_landings_are_refused() {
-    let refused = |change: &dyn Fn(&mut Landing), expected: &str| {
+    let refused = |change: &dyn Fn(&mut Landing), key: &str| {
         let mut landing = Landing::nominal();
         change(&mut landing);
-        let e = run(&landing).unwrap_err().to_string();
-        assert!(e.contains(expected), "{e}");
+        match run(&landing).unwrap_err() {
+            LandingError::Setting(b) => assert_eq!(b.key, key, "{b}"),
+            other => panic!("{key}: {other}"),
+        }
     };
     refused(&|l| l.altitude = 1e9, "altitude");
-    refused(&|l| l.descent_speed = f64::NAN, "finite");
+    refused(&|l| l.descent_speed = f64::NAN, "descent_speed");
     refused(&|l| l.tilt = 1.0, "tilt");
-    refused(&|l| l.fuel = -1.0, "propellant");
+    refused(&|l| l.fuel = -1.0, "fuel");
     refused(&|l| l.wind = (50.0, 0.0), "wind");
     refused(&|l| l.horizon = 1e9, "horizon");
-    refused(&|l| l.tuning.dtau = 0.0, "Δτ");
-    refused(&|l| l.tuning.attitude = -1.0, "weights");
-    refused(&|l| l.uncertainty.axial = 3.0, "uncertainty");
+    refused(&|l| l.tuning.dtau = 0.0, "tuning.dtau");
+    refused(&|l| l.tuning.attitude = -1.0, "tuning.attitude");
+    refused(&|l| l.uncertainty.axial = 3.0, "uncertainty.axial");
 }
 
 /// The baseline (a profile-tracking throttle and a PD attitude loop on the same

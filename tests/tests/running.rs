@@ -3,7 +3,7 @@
 //! from scratch with the same data, each refused change leaving the controller exactly
 //! as it was.
 
-mod common;
+use crate::common;
 
 use common::lever::{Lever, LeverParams};
 use flop_runtime::{

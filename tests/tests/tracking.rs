@@ -3,7 +3,7 @@
 //! sampled oracle, their range rate, and the track (`models::car::tracking`) of a
 //! parked, an oncoming and a crossing car from noisy readings, held and dropped.
 
-use models::car::obstacles::{corner_obstacle, run};
+use models::car::obstacles::{corner_obstacle, run, RunError};
 use models::car::road::STRAIGHT;
 use models::car::tracking::Perception;
 use models::car::traffic::{
@@ -301,17 +301,28 @@ fn a_track_is_dropped_the_hold_time_after_its_last_reading() {
 /// naming the sensor and the setting.
 #[test]
 fn bad_sensor_settings_are_refused() {
-    let refused = |change: &dyn Fn(&mut RangeSensor), expected: &str| {
+    let refused = |change: &dyn Fn(&mut RangeSensor), key: &str| {
         let mut scenario = corner_obstacle();
         change(&mut scenario.sensors[0]);
-        let e = run(&scenario).unwrap_err().to_string();
-        assert!(e.contains("radar") && e.contains(expected), "{e}");
+        match run(&scenario).unwrap_err() {
+            RunError::Setting(b) => {
+                assert_eq!(b.key, key, "{b}");
+                assert!(b.message.contains("(the radar)"), "{b}");
+            }
+            other => panic!("{key}: {other}"),
+        }
     };
-    refused(&|s| s.rate = 0.0, "rate");
-    refused(&|s| s.rate = f64::NAN, "rate");
-    refused(&|s| s.half_fov = std::f64::consts::PI, "field of view");
-    refused(&|s| s.range = (10.0, 5.0), "range");
-    refused(&|s| s.sigma_range_rate = Some(-1.0), "noise");
-    refused(&|s| s.mount_ahead = f64::INFINITY, "mount");
+    refused(&|s| s.rate = 0.0, "sensors[0].rate");
+    refused(&|s| s.rate = f64::NAN, "sensors[0].rate");
+    refused(
+        &|s| s.half_fov = std::f64::consts::PI,
+        "sensors[0].half_fov",
+    );
+    refused(&|s| s.range = (10.0, 5.0), "sensors[0].range");
+    refused(
+        &|s| s.sigma_range_rate = Some(-1.0),
+        "sensors[0].sigma_range_rate",
+    );
+    refused(&|s| s.mount_ahead = f64::INFINITY, "sensors[0].mount_ahead");
     assert!(RADAR.check().is_ok() && ULTRASOUND.check().is_ok());
 }

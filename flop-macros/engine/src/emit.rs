@@ -828,6 +828,10 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
     let module_doc = format!(
         " The bodies of `{name}`'s functions and its parameters, in a module where no name of the surrounding code can collide with their locals."
     );
+    let indices = index_items(model);
+    let index_structs = &indices.structs;
+    let index_consts = &indices.consts;
+    let (states_name, inputs_name) = (&indices.states, &indices.inputs);
     let bodies = table.iter().map(|f| f.body(&params_name));
     let methods = table.iter().map(|f| f.method(&module));
     let (terms_body, terms_inherent, terms_trait) = match terms {
@@ -851,6 +855,7 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
             pub const fn new(params: #params_name) -> Self {
                 Self { params }
             }
+            #index_consts
             #terms_inherent
         }
 
@@ -862,12 +867,14 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
             use ::flop_runtime::math::Real as _;
 
             #params_struct
+            #index_structs
 
             #(#bodies)*
             #terms_body
         }
 
         #vis use #module::#params_name;
+        #vis use #module::{#states_name, #inputs_name};
 
         #[automatically_derived]
         #[allow(unused_variables, clippy::all)]
@@ -897,6 +904,91 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
 
         #params_impl
     }
+}
+
+/// The named indices of a plant's states and inputs: the structs `NameStates` and
+/// `NameInputs` (in the plant's module, re-exported beside it) and the inherent
+/// constants `Name::STATE` and `Name::INPUT` that hold them.
+struct IndexItems {
+    /// `NameStates`.
+    states: Ident,
+    /// `NameInputs`.
+    inputs: Ident,
+    /// The two structs, public in the plant's module.
+    structs: TokenStream,
+    /// `pub const STATE` and `pub const INPUT`, in the plant's inherent impl.
+    consts: TokenStream,
+}
+
+/// Each name once, with its index: the first of a name declared twice (an error, after
+/// which the stub must still compile).
+fn unique_names(names: &[Ident]) -> Vec<(Literal, &Ident)> {
+    let mut out: Vec<(Literal, &Ident)> = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        if !out.iter().any(|(_, n)| *n == name) {
+            out.push((Literal::usize_unsuffixed(i), name));
+        }
+    }
+    out
+}
+
+/// `NameStates`, `NameInputs`, `Name::STATE` and `Name::INPUT`: one `usize` field per
+/// state (the actuator states among them) and per input, named as in the DSL, holding
+/// its position in `STATE_NAMES` or `INPUT_NAMES`.
+fn index_items(model: &Model) -> IndexItems {
+    let name = &model.name;
+    let states = format_ident!("{}States", name);
+    let inputs = format_ident!("{}Inputs", name);
+    let lints: Vec<&syn::Attribute> = lint_attrs(model).collect();
+    let one = |ty: &Ident, names: &[Ident], what: &str, vector: &str, list: &str| {
+        let unique = unique_names(names);
+        let fields = unique.iter().map(|(_, n)| n);
+        let docs = unique
+            .iter()
+            .map(|(_, n)| format!(" The index of the {what} `{n}` in the {vector}."));
+        let doc = format!(
+            " The index of each {what} of `{name}` in its {vector} (`{name}::{list}`), in the order of `Plant::{list}_NAMES`."
+        );
+        let struct_item = quote! {
+            #[doc = #doc]
+            #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+            #(#lints)*
+            pub struct #ty {
+                #(#[doc = #docs] pub #fields: usize,)*
+            }
+        };
+        let values = unique.iter().map(|(i, n)| quote!(#n: #i));
+        (struct_item, quote!(#ty { #(#values),* }))
+    };
+    let (states_struct, states_value) =
+        one(&states, &model.states, "state", "state vector", "STATE");
+    let (inputs_struct, inputs_value) =
+        one(&inputs, &model.inputs, "input", "input vector", "INPUT");
+    let state_doc =
+        " The index of each state in the state vector, by its name in the DSL (the actuator states too).";
+    let input_doc =
+        " The index of each input in the input vector, by its name in the DSL (an actuator's command too).";
+    IndexItems {
+        structs: quote! { #states_struct #inputs_struct },
+        consts: quote! {
+            #[doc = #state_doc]
+            pub const STATE: #states = #states_value;
+            #[doc = #input_doc]
+            pub const INPUT: #inputs = #inputs_value;
+        },
+        states,
+        inputs,
+    }
+}
+
+/// The plant's lint attributes (`#[allow(non_snake_case)]` for a parameter `I`), for
+/// the structs beside it.
+fn lint_attrs(model: &Model) -> impl Iterator<Item = &syn::Attribute> {
+    model.attrs.iter().filter(|a| {
+        ["allow", "warn", "deny", "forbid", "expect"]
+            .iter()
+            .any(|l| a.path().is_ident(l))
+    })
 }
 
 /// The named penalty terms: their body, the inherent `penalty_terms` and names, and
@@ -1223,11 +1315,7 @@ pub fn params_items(model: &Model) -> TokenStream {
     );
     // The plant's lint attributes (`#[allow(non_snake_case)]` for a parameter `I`)
     // reach the parameter struct too.
-    let lints = model.attrs.iter().filter(|a| {
-        ["allow", "warn", "deny", "forbid", "expect"]
-            .iter()
-            .any(|l| a.path().is_ident(l))
-    });
+    let lints = lint_attrs(model);
     quote! {
         #[doc = #doc]
         #[derive(Clone, Copy, Debug, PartialEq)]

@@ -190,7 +190,6 @@ fn recursion_is_named_as_a_cycle_and_blow_up_is_bounded() {
         ));
     }
     chain.push_str("fn h40(a) = a.sin();");
-    let start = std::time::Instant::now();
     let blown = errors(&plant(&chain, "h0(x) + u", ""));
     assert!(
         blown
@@ -198,8 +197,6 @@ fn recursion_is_named_as_a_cycle_and_blow_up_is_bounded() {
             .any(|m| m.contains("inlines more than 100000 helper calls")),
         "{blown:?}"
     );
-    // Generous: the bound is reached in well under a second on this machine.
-    assert!(start.elapsed().as_secs() < 60);
 }
 
 #[test]

@@ -14,7 +14,7 @@ use models::say;
 
 use flop_runtime::Trajectory;
 use flop_studies::report::{report, Context};
-use flop_studies::{campaign, scenario, Output, Study};
+use flop_studies::{runs, scenario, Output, Study};
 use models::cartpole::{Case, Law, Run};
 use models::studies::cartpole::{stage_plots, table_header, table_row, CartPoleStudy, Controller};
 
@@ -49,7 +49,7 @@ fn campaign_of(dir: &Path, controller: Controller, name: &str, runs: u64) -> Res
     )
     .map_err(e)?;
     let start = std::time::Instant::now();
-    let records = campaign::fly(&study, &loaded, &plan, 0, 0..runs);
+    let records = runs::fly(&study, &loaded, &plan, 0, 0..runs);
     let cx = Context {
         program: "flop",
         study: "cartpole",

@@ -4,15 +4,21 @@
 //!
 //! Its cost carries both steering strategies of §3.4, chosen by the parameters: the
 //! turning-radius penalty (eq 112-113, weight `k_r`) and the track potential (eq 114,
-//! depth `amp_track`, off by default), each with the speed term of eq 112. The
-//! scenarios are in [`super::cornering`].
+//! depth `amp_track`, off by default), each with the speed term of eq 112. Here too
+//! is what every run of the car shares: the sizes [`N`] and [`M`], the actuators'
+//! limits, the simulation settings ([`config`]), straight running ([`straight`]) and
+//! the controller ([`flop`], [`run_flop`]). The scenarios are in [`super::cornering`],
+//! [`super::obstacles`] and [`super::laps`].
 
 pub use super::plants::{Bike, BikeParams};
 
-use flop_runtime::SVector;
+use flop_runtime::{
+    simulate, CostSpec, FlopController, FlopError, InputLinearisation, SVector, SimConfig,
+    SimError, Trajectory,
+};
 
 use super::plants::car_model;
-use super::MagicFormula;
+use super::{straight_spin, MagicFormula};
 
 /// The tyre forces of the bike at one state, in newtons: what the plots show and
 /// `tests/tests/car.rs` checks against the plant's rates.
@@ -90,4 +96,83 @@ impl Bike {
             lat_rear: n_r * my_r,
         }
     }
+}
+
+/// The bike's state dimension (8 declared states and the steering actuator).
+pub const N: usize = 9;
+/// The bike's inputs: steering command, rear and front torques.
+pub const M: usize = 3;
+/// The integrator step, in seconds (the tyres' slip dynamics are fast).
+pub const STEP: f64 = 2.5e-4;
+/// The control period (1 kHz), in seconds.
+pub const CONTROL_PERIOD: f64 = 1e-3;
+
+/// The largest steering angle the servo is commanded to, in rad (about 34°).
+pub const STEER_LIMIT: f64 = 0.6;
+/// The largest driving torque per axle, in N m: the engine's 44 kW shared by two axles at
+/// 20 m/s (P R_w / 2V).
+pub const DRIVE_LIMIT: f64 = 300.0;
+/// The largest braking torque per axle, in N m (about 0.6 g over both axles).
+pub const BRAKE_LIMIT: f64 = -1500.0;
+
+/// The simulation settings of a cornering run: RK4 at [`STEP`], control at 1 kHz, the
+/// steering and torque commands saturated at the limits above.
+pub fn config(horizon: f64) -> SimConfig<M> {
+    let mut config = SimConfig::new(horizon, STEP);
+    config.control_period = CONTROL_PERIOD;
+    config.u_min = SVector::from([-STEER_LIMIT, BRAKE_LIMIT, BRAKE_LIMIT]);
+    config.u_max = SVector::from([STEER_LIMIT, DRIVE_LIMIT, DRIVE_LIMIT]);
+    config
+}
+
+/// Straight-line running at `speed` (m/s), at the origin heading along X: both axles at
+/// the slip whose force balances the drag, an equilibrium of every state but X.
+pub fn straight(plant: &Bike, speed: f64) -> Result<SVector<f64, N>, FlopError> {
+    let p = &plant.params;
+    let spin = straight_spin(
+        &p.longitudinal_tyre(),
+        p.rho * p.area * p.cd,
+        p.m * p.g,
+        p.r_w,
+        speed,
+    )
+    .ok_or(FlopError::NonFiniteTarget)?;
+    let mut x = SVector::zeros();
+    x[3] = speed;
+    x[6] = spin;
+    x[7] = spin;
+    Ok(x)
+}
+
+/// FLOP on the plant's cost (eq 111-112): u_T = 0, B and 𝒜 re-linearised every step.
+pub fn flop(plant: Bike, cost: CostSpec<N, M>) -> Result<FlopController<Bike, N, M>, FlopError> {
+    FlopController::with_input_reference(
+        plant,
+        cost,
+        InputLinearisation::EveryStep,
+        SVector::zeros(),
+    )
+}
+
+/// A run of `horizon` seconds from `x0` under FLOP.
+pub fn run_flop(
+    plant: Bike,
+    cost: CostSpec<N, M>,
+    x0: SVector<f64, N>,
+    horizon: f64,
+) -> Result<Trajectory<N, M>, SimError> {
+    let at_start = |source| SimError::Controller { t: 0.0, source };
+    let config = config(horizon);
+    let mut controller = flop(plant, cost).map_err(at_start)?;
+    controller
+        .set_input_limits(config.u_min, config.u_max)
+        .map_err(at_start)?;
+    Ok(simulate(
+        &plant,
+        &mut controller,
+        x0,
+        &cost,
+        &SVector::zeros(),
+        &config,
+    )?)
 }

@@ -3,7 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 
-use super::obstacles::{scenarios, Placement, Scenario};
+use super::obstacles::{scenarios, ObstacleScenario, Placement};
 
 /// What a campaign of runs of one scenario found.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,9 +32,9 @@ impl Campaign {
     }
 }
 
-/// Scenario `name` of [`scenarios`] with its other vehicle drawn at random: run `k`
+/// ObstacleScenario `name` of [`scenarios`] with its other vehicle drawn at random: run `k`
 /// of a campaign seeded by `seed` ([`drawn_placement`]). `None` for an unknown name.
-pub fn drawn(name: &str, seed: u64, k: u64) -> Option<Scenario> {
+pub fn drawn(name: &str, seed: u64, k: u64) -> Option<ObstacleScenario> {
     let mut scenario = scenarios().into_iter().find(|(n, _)| *n == name)?.1;
     drawn_placement(name, seed, k)?.apply(&mut scenario);
     Some(scenario)

@@ -27,10 +27,9 @@
 
 use flop_runtime::{lqr, simulate, LinearFeedback, Plant, SMatrix, SVector, SimError, Trajectory};
 
-use super::bike::Bike;
+use super::bike::{config, flop, straight, Bike, M, N};
 use super::cornering::{
-    config, flop, grip_speed, plant_for, settled, steady_speed_limit, steady_turn, straight,
-    Settled, HORIZON, M, N,
+    grip_speed, plant_for, settled, steady_speed_limit, steady_turn, Settled, HORIZON,
 };
 
 /// The speed target, a multiple of the grip speed √(D_y g R).

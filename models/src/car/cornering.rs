@@ -3,91 +3,17 @@
 
 use flop_runtime::lqr;
 use flop_runtime::{
-    simulate, CostSpec, FlopController, FlopError, InputLinearisation, LinearFeedback, Plant,
-    SMatrix, SVector, SimConfig, SimError, Trajectory,
+    simulate, FlopError, LinearFeedback, Plant, SMatrix, SVector, SimError, Trajectory,
 };
 
 use super::bike::Bike;
-use super::straight_spin;
 
-/// The bike's state dimension (8 declared states and the steering actuator).
-pub const N: usize = 9;
-/// The bike's inputs: steering command, rear and front torques.
-pub const M: usize = 3;
-/// The integrator step, in seconds (the tyres' slip dynamics are fast).
-pub const STEP: f64 = 2.5e-4;
-/// The control period (1 kHz), in seconds.
-pub const CONTROL_PERIOD: f64 = 1e-3;
-
-/// The largest steering angle the servo is commanded to, in rad (about 34°).
-pub const STEER_LIMIT: f64 = 0.6;
-/// The largest driving torque per axle, in N m: the engine's 44 kW shared by two axles at
-/// 20 m/s (P R_w / 2V).
-pub const DRIVE_LIMIT: f64 = 300.0;
-/// The largest braking torque per axle, in N m (about 0.6 g over both axles).
-pub const BRAKE_LIMIT: f64 = -1500.0;
-
-/// The simulation settings of a cornering run: RK4 at [`STEP`], control at 1 kHz, the
-/// steering and torque commands saturated at the limits above.
-pub fn config(horizon: f64) -> SimConfig<M> {
-    let mut config = SimConfig::new(horizon, STEP);
-    config.control_period = CONTROL_PERIOD;
-    config.u_min = SVector::from([-STEER_LIMIT, BRAKE_LIMIT, BRAKE_LIMIT]);
-    config.u_max = SVector::from([STEER_LIMIT, DRIVE_LIMIT, DRIVE_LIMIT]);
-    config
-}
-
-/// Straight-line running at `speed` (m/s), at the origin heading along X: both axles at
-/// the slip whose force balances the drag, an equilibrium of every state but X.
-pub fn straight(plant: &Bike, speed: f64) -> Result<SVector<f64, N>, FlopError> {
-    let p = &plant.params;
-    let spin = straight_spin(
-        &p.longitudinal_tyre(),
-        p.rho * p.area * p.cd,
-        p.m * p.g,
-        p.r_w,
-        speed,
-    )
-    .ok_or(FlopError::NonFiniteTarget)?;
-    let mut x = SVector::zeros();
-    x[3] = speed;
-    x[6] = spin;
-    x[7] = spin;
-    Ok(x)
-}
-
-/// FLOP on the plant's cost (eq 111-112): u_T = 0, B and 𝒜 re-linearised every step.
-pub fn flop(plant: Bike, cost: CostSpec<N, M>) -> Result<FlopController<Bike, N, M>, FlopError> {
-    FlopController::with_input_reference(
-        plant,
-        cost,
-        InputLinearisation::EveryStep,
-        SVector::zeros(),
-    )
-}
-
-/// A run of `horizon` seconds from `x0` under FLOP.
-pub fn run_flop(
-    plant: Bike,
-    cost: CostSpec<N, M>,
-    x0: SVector<f64, N>,
-    horizon: f64,
-) -> Result<Trajectory<N, M>, SimError> {
-    let at_start = |source| SimError::Controller { t: 0.0, source };
-    let config = config(horizon);
-    let mut controller = flop(plant, cost).map_err(at_start)?;
-    controller
-        .set_input_limits(config.u_min, config.u_max)
-        .map_err(at_start)?;
-    Ok(simulate(
-        &plant,
-        &mut controller,
-        x0,
-        &cost,
-        &SVector::zeros(),
-        &config,
-    )?)
-}
+// The bike's sizes, limits, simulation settings and controller: `super::bike`'s,
+// re-exported here, where the cornering runs use them.
+pub use super::bike::{
+    config, flop, run_flop, straight, BRAKE_LIMIT, CONTROL_PERIOD, DRIVE_LIMIT, M, N, STEER_LIMIT,
+    STEP,
+};
 
 /// Steady cornering: the state and input that hold a circle of `radius` (m, > 0 turns
 /// left) at `speed` (m/s), with equal torques on both axles (the thesis's four-wheel

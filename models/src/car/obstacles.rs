@@ -17,11 +17,11 @@ use flop_runtime::supervised::Supervised;
 use flop_runtime::{simulate, FlopController, FlopError, Plant, SVector, SimError, Trajectory};
 
 use super::bike::Bike;
+use super::bike::{config, flop, straight, M, N};
 #[cfg(feature = "studies")]
 pub use super::campaign::campaign;
 pub use super::campaign::drawn;
 pub use super::campaign::Campaign;
-use super::cornering::{config, flop, straight, M, N};
 pub use super::road::{Road, STRAIGHT};
 use super::sensing::{estimator, CarSensors, SensingError};
 pub use super::supervisor::Pass;
@@ -31,6 +31,7 @@ use super::traffic::{
     footprint_distance, Motion, Moving, Pose, RangeSensor, CORNER_RADAR_LEFT, CORNER_RADAR_RIGHT,
     RADAR, REAR_RADAR, UP,
 };
+use crate::checks::{finite, non_negative, positive, within, BadSetting};
 
 /// The largest braking torque on the rear axle, in N m: the rear's share of the grip
 /// under braking (about 30 % of the weight at 0.9 g: 0.3 m g μ R_w ≈ 750 N m), as a
@@ -131,7 +132,7 @@ impl Placement {
     }
 
     /// `scenario` with its other vehicle placed here.
-    pub fn apply(&self, scenario: &mut Scenario) {
+    pub fn apply(&self, scenario: &mut ObstacleScenario) {
         scenario.other = self.motion(&scenario.road);
         scenario.other_speed = self.speed;
     }
@@ -139,7 +140,7 @@ impl Placement {
 
 /// An obstacle scenario: the road, the other vehicle and the sensors that can see it.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Scenario {
+pub struct ObstacleScenario {
     /// The road.
     pub road: Road,
     /// The other vehicle.
@@ -158,16 +159,16 @@ pub struct Scenario {
     pub horizon: f64,
 }
 
-/// Scenario (a), thesis §3.5 (Figs 24-25): the 70 m left-hand corner, a car parked in
+/// ObstacleScenario (a), thesis §3.5 (Figs 24-25): the 70 m left-hand corner, a car parked in
 /// our lane 80 m along it, seen first by the radar (±9° on a 70 m bend: from about
 /// 22 m, 1.5 s at 15 m/s).
-pub fn corner_obstacle() -> Scenario {
+pub fn corner_obstacle() -> ObstacleScenario {
     let road = Road {
         curvature: 1.0 / 70.0,
         lane_width: 3.5,
     };
     let other = CORNER;
-    Scenario {
+    ObstacleScenario {
         road,
         other: other.motion(&road),
         other_speed: other.speed,
@@ -179,11 +180,11 @@ pub fn corner_obstacle() -> Scenario {
     }
 }
 
-/// Scenario (b), thesis §3.6 (Figs 30-34): on a straight road an oncoming car at
+/// ObstacleScenario (b), thesis §3.6 (Figs 30-34): on a straight road an oncoming car at
 /// 15 m/s is in our lane, 120 m ahead; the radar sees it at once. Our car goes round it
 /// through the oncoming lane (which it has left free) and returns.
-pub fn frontal() -> Scenario {
-    Scenario {
+pub fn frontal() -> ObstacleScenario {
+    ObstacleScenario {
         road: STRAIGHT,
         other: FRONTAL.motion(&STRAIGHT),
         other_speed: FRONTAL.speed,
@@ -195,11 +196,11 @@ pub fn frontal() -> Scenario {
     }
 }
 
-/// Scenario (c), thesis §3.6 (Figs 35-38): a car at 25 m/s comes up from 60 m behind in
+/// ObstacleScenario (c), thesis §3.6 (Figs 35-38): a car at 25 m/s comes up from 60 m behind in
 /// our lane and does not brake; the rear radar sees it. Our car steps into the other
 /// lane to let it by, and returns.
-pub fn rear_end() -> Scenario {
-    Scenario {
+pub fn rear_end() -> ObstacleScenario {
+    ObstacleScenario {
         road: STRAIGHT,
         other: REAR_END.motion(&STRAIGHT),
         other_speed: REAR_END.speed,
@@ -211,11 +212,11 @@ pub fn rear_end() -> Scenario {
     }
 }
 
-/// Scenario (d), thesis §3.6 (Figs 39-43): at a junction 100 m ahead a car runs the red
+/// ObstacleScenario (d), thesis §3.6 (Figs 39-43): at a junction 100 m ahead a car runs the red
 /// light, crossing our road from the left at 15 m/s, timed to reach our lane when we
 /// do; the front corner radars see it. Our car lets it pass in front.
-pub fn crossing() -> Scenario {
-    Scenario {
+pub fn crossing() -> ObstacleScenario {
+    ObstacleScenario {
         road: STRAIGHT,
         other: CROSSING.motion(&STRAIGHT),
         other_speed: CROSSING.speed,
@@ -227,7 +228,7 @@ pub fn crossing() -> Scenario {
     }
 }
 
-/// Scenario (a)'s parked car: 80 m along the bend, in our lane.
+/// ObstacleScenario (a)'s parked car: 80 m along the bend, in our lane.
 pub const CORNER: Placement = Placement {
     along: 80.0,
     offset: 0.0,
@@ -235,7 +236,7 @@ pub const CORNER: Placement = Placement {
     speed: 0.0,
 };
 
-/// Scenario (b)'s oncoming car: 120 m ahead in our lane at 15 m/s.
+/// ObstacleScenario (b)'s oncoming car: 120 m ahead in our lane at 15 m/s.
 pub const FRONTAL: Placement = Placement {
     along: 120.0,
     offset: 0.0,
@@ -243,7 +244,7 @@ pub const FRONTAL: Placement = Placement {
     speed: 15.0,
 };
 
-/// Scenario (c)'s car from behind: 60 m back in our lane at 25 m/s.
+/// ObstacleScenario (c)'s car from behind: 60 m back in our lane at 25 m/s.
 pub const REAR_END: Placement = Placement {
     along: -60.0,
     offset: 0.0,
@@ -251,7 +252,7 @@ pub const REAR_END: Placement = Placement {
     speed: 25.0,
 };
 
-/// Scenario (d)'s red-light runner: crossing from the left at 15 m/s, 100 m from the
+/// ObstacleScenario (d)'s red-light runner: crossing from the left at 15 m/s, 100 m from the
 /// junction 100 m ahead, so that it reaches our lane's centre when we would, driving on
 /// at our speed.
 pub const CROSSING: Placement = Placement {
@@ -274,7 +275,7 @@ pub fn placement(name: &str) -> Option<Placement> {
 }
 
 /// The four scenarios of §3.5-3.6, by name: `corner`, `frontal`, `rear-end`, `crossing`.
-pub fn scenarios() -> [(&'static str, Scenario); 4] {
+pub fn scenarios() -> [(&'static str, ObstacleScenario); 4] {
     [
         ("corner", corner_obstacle()),
         ("frontal", frontal()),
@@ -283,7 +284,7 @@ pub fn scenarios() -> [(&'static str, Scenario); 4] {
     ]
 }
 
-impl Scenario {
+impl ObstacleScenario {
     /// Checks the settings the plant's parameters do not: the start speed (finite,
     /// 1-60 m/s: the straight-running state is solved for it), the lane width (finite
     /// and positive), the cruise's speed (finite, > 0) and weight (finite, >= 0), the
@@ -292,64 +293,60 @@ impl Scenario {
     /// two lanes narrower than its radius, and each sensor's settings
     /// ([`RangeSensor::check`]).
     pub fn check(&self) -> Result<(), RunError> {
-        let bad = |what: String| Err(RunError::Run(what));
-        if !(self.start_speed >= 1.0 && self.start_speed <= 60.0) {
-            return bad(format!(
-                "the start speed must be 1-60 m/s, got {}",
-                self.start_speed
-            ));
-        }
+        within("start_speed", self.start_speed, 1.0, 60.0, " m/s")?;
+        positive("road.lane_width", self.road.lane_width)?;
         let t = &self.tuning;
-        // (what, its value, its unit, whether it must be > 0 rather than >= 0)
-        let finite = [
-            ("the lane width", self.road.lane_width, " m", true),
-            ("the cruise speed", t.cruise_speed, " m/s", true),
-            ("the cruise's weight", t.w_cruise, "", false),
-            ("the yield margin", t.yield_margin, " m", false),
-            ("the yield's speed weight", t.w_yield, "", false),
-        ];
-        for (what, value, unit, strict) in finite {
-            let sign = if strict { ">" } else { ">=" };
-            if !(value.is_finite() && (value > 0.0 || (!strict && value == 0.0))) {
-                return bad(format!(
-                    "{what} must be finite and {sign} 0{unit}, got {value}"
-                ));
-            }
-        }
+        positive("tuning.cruise_speed", t.cruise_speed)?;
+        non_negative("tuning.w_cruise", t.w_cruise)?;
+        non_negative("tuning.yield_margin", t.yield_margin)?;
+        non_negative("tuning.w_yield", t.w_yield)?;
         if self.road.curvature.is_finite()
             && 2.0 * self.road.lane_width * self.road.curvature.abs() >= 1.0
         {
-            return bad(format!(
-                "a bend of radius {} m cannot hold two lanes of {} m",
-                1.0 / self.road.curvature.abs(),
-                self.road.lane_width
-            ));
+            return Err(BadSetting::new(
+                "road.curvature",
+                format!(
+                    "a bend of radius {} m cannot hold two lanes of {} m",
+                    1.0 / self.road.curvature.abs(),
+                    self.road.lane_width
+                ),
+            )
+            .into());
         }
         if !(t.yield_floor > 0.0 && t.yield_floor < t.cruise_speed) {
-            return bad(format!(
-                "the lowest yield speed must be > 0 m/s and below the cruise speed ({} m/s), \
-                 got {}",
-                t.cruise_speed, t.yield_floor
-            ));
+            return Err(BadSetting::new(
+                "tuning.yield_floor",
+                format!(
+                    "must be > 0 m/s and below the cruise speed ({} m/s), found {}",
+                    t.cruise_speed, t.yield_floor
+                ),
+            )
+            .into());
         }
-        if !self.other_speed.is_finite() {
-            return bad(format!(
-                "the other vehicle's speed must be finite, got {}",
-                self.other_speed
-            ));
-        }
-        for sensor in &self.sensors {
-            if let Err(why) = sensor.check() {
-                return bad(format!("the {}: {why}", sensor.name));
-            }
+        finite("other_speed", self.other_speed)?;
+        for (k, sensor) in self.sensors.iter().enumerate() {
+            sensor.check().map_err(|e| {
+                BadSetting::new(
+                    format!("sensors[{k}].{}", e.key),
+                    format!("{} (the {})", e.message, sensor.name),
+                )
+            })?;
         }
         Ok(())
     }
 }
 
+/// The old name of [`ObstacleScenario`].
+#[deprecated(since = "0.1.0", note = "renamed `ObstacleScenario`")]
+pub type Scenario = ObstacleScenario;
+
+/// The old name of [`ObstacleOutcome`].
+#[deprecated(since = "0.1.0", note = "renamed `ObstacleOutcome`")]
+pub type Outcome = ObstacleOutcome;
+
 /// The bike with a scenario's road and tuning (every obstacle term off until a sensor
 /// reports one).
-pub fn plant(scenario: &Scenario) -> Bike {
+pub fn plant(scenario: &ObstacleScenario) -> Bike {
     let mut plant = Bike::default();
     let (p, t) = (&mut plant.params, &scenario.tuning);
     // The cornering strategies of §3.4 are off: the lane term steers.
@@ -375,7 +372,7 @@ pub fn plant(scenario: &Scenario) -> Bike {
 
 /// What a scenario's run measured.
 #[derive(Clone, Debug)]
-pub struct Outcome {
+pub struct ObstacleOutcome {
     /// The smallest distance between the two footprints (m); 0 is contact.
     pub min_distance: f64,
     /// When the other vehicle was first detected (s), if ever.
@@ -393,7 +390,7 @@ pub struct Outcome {
     pub trajectory: Trajectory<N, M>,
 }
 
-impl Outcome {
+impl ObstacleOutcome {
     /// No contact.
     pub fn success(&self) -> bool {
         self.min_distance > 0.0
@@ -423,17 +420,23 @@ pub fn moving(x: &SVector<f64, N>) -> Moving {
 /// Why a scenario's run stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// The controller, the simulator or the estimator refused a step or a setting.
+    /// A setting out of range, named by its key.
+    #[error(transparent)]
+    Setting(#[from] BadSetting),
+    /// The controller refused a setting.
     #[error("the run failed: {0}")]
-    Run(String),
+    Controller(#[from] FlopError),
+    /// The simulation stopped: the simulator's error, whatever its controller's type.
+    #[error("the run failed: {0}")]
+    Sim(Box<dyn std::error::Error + Send + Sync>),
     /// The sensors or the estimator could not be set up.
     #[error(transparent)]
     Sensing(#[from] SensingError),
 }
 
-impl<E: std::fmt::Display> From<SimError<E>> for RunError {
+impl<E: std::error::Error + Send + Sync + 'static> From<SimError<E>> for RunError {
     fn from(e: SimError<E>) -> Self {
-        RunError::Run(e.to_string())
+        RunError::Sim(Box::new(e))
     }
 }
 
@@ -447,7 +450,7 @@ struct Setup {
     controller: FlopController<Bike, N, M>,
 }
 
-fn setup(scenario: &Scenario) -> Result<Setup, RunError> {
+fn setup(scenario: &ObstacleScenario) -> Result<Setup, RunError> {
     scenario.check()?;
     let plant = plant(scenario);
     let at_start = |source: FlopError| SimError::Controller { t: 0.0, source };
@@ -472,7 +475,7 @@ fn setup(scenario: &Scenario) -> Result<Setup, RunError> {
 /// other vehicle with the sensors (their field of view and range, without noise), holds
 /// it for [`Tuning::hold`] seconds after it was last seen, and sets its true pose and
 /// speed as the obstacle's run-time parameters every control period.
-pub fn run(scenario: &Scenario) -> Result<Outcome, RunError> {
+pub fn run(scenario: &ObstacleScenario) -> Result<ObstacleOutcome, RunError> {
     let Setup {
         plant,
         x0,
@@ -500,7 +503,7 @@ pub fn run(scenario: &Scenario) -> Result<Outcome, RunError> {
 #[derive(Clone, Debug)]
 pub struct EstimatedOutcome {
     /// The scenario's figures, on the true state.
-    pub outcome: Outcome,
+    pub outcome: ObstacleOutcome,
     /// The largest position error of the estimate after its first second (m).
     pub worst_position_error: f64,
     /// The RMS position error of the estimate after its first second (m).
@@ -545,7 +548,7 @@ impl EstimatedOutcome {
 /// bike's extended Kalman filter ([`CarSensors`]; the filter starts 1 m and 0.02 rad
 /// off), the other vehicle through the range sensors' noisy detections, fused into a
 /// track of its outline ([`Perception`]) from where the car thinks it is.
-pub fn run_estimated(scenario: &Scenario, seed: u64) -> Result<EstimatedOutcome, RunError> {
+pub fn run_estimated(scenario: &ObstacleScenario, seed: u64) -> Result<EstimatedOutcome, RunError> {
     let Setup {
         plant,
         x0,
@@ -616,7 +619,7 @@ pub fn run_estimated(scenario: &Scenario, seed: u64) -> Result<EstimatedOutcome,
 /// The scenario's supervisor: the bump (its road, the side to pass on, and the
 /// tuning's height, shift and length) and, for a vehicle to be let by in front
 /// ([`Pass::Behind`]), the yield.
-fn supervisor(scenario: &Scenario) -> Supervisor {
+fn supervisor(scenario: &ObstacleScenario) -> Supervisor {
     let t = &scenario.tuning;
     let bump = Bump::new(
         scenario.road,
@@ -643,11 +646,11 @@ const PERCEPTION_SEED: u64 = 0x5EE5_0B1E_C7ED_0001;
 
 /// The figures of a run.
 fn measure(
-    scenario: &Scenario,
+    scenario: &ObstacleScenario,
     plant: &Bike,
     trajectory: Trajectory<N, M>,
     detected_at: Option<f64>,
-) -> Outcome {
+) -> ObstacleOutcome {
     let road = &scenario.road;
     let mut min_distance = f64::INFINITY;
     let mut time_out_of_lane = 0.0;
@@ -672,7 +675,7 @@ fn measure(
         min_speed = min_speed.min(x[3].hypot(x[4]));
     }
     let time_to_return = left_at.map(|left| back_at.map_or(f64::INFINITY, |back| back - left));
-    Outcome {
+    ObstacleOutcome {
         min_distance,
         detected_at,
         time_out_of_lane,

@@ -19,7 +19,7 @@ use flop_runtime::sensors::{Sensor, SensorError};
 use flop_runtime::{SMatrix, SVector};
 
 use super::bike::Bike;
-use super::cornering::{M, N};
+use super::bike::{M, N};
 
 /// GNSS (u-blox ZED-F9P with an RTK fix): 10 Hz.
 pub const GNSS_RATE: f64 = 10.0;

@@ -6,7 +6,7 @@
 use flop_runtime::{FlopController, FlopError};
 
 use super::bike::Bike;
-use super::cornering::{M, N};
+use super::bike::{M, N};
 use super::road::Road;
 use super::traffic::{Motion, Pose, RangeSensor, UP};
 

@@ -361,7 +361,7 @@ impl Perception {
             }
             let sensor = self.sensors[i];
             // The next cycle, on the sensor's own clock unless a control period
-            // outlasted a cycle. (`Scenario::check` has made the rate positive.)
+            // outlasted a cycle. (`ObstacleScenario::check` has made the rate positive.)
             let due = self.next_cycle[i] + 1.0 / sensor.rate;
             self.next_cycle[i] = if due > t { due } else { t + 1.0 / sensor.rate };
             let Some(detection) = sensor.detect(car, other, &self.footprint, &mut self.rng) else {

@@ -9,6 +9,8 @@
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::checks::{finite, non_negative, positive, BadSetting};
+
 pub use crate::geometry::{footprint_distance, Footprint, Pose};
 
 /// The Volkswagen up!: 3.54 m × 1.64 m (de.motor1.com and spiegel.de, "3,54 Meter Länge
@@ -161,34 +163,34 @@ pub struct Reading {
 impl RangeSensor {
     /// Checks the settings: a finite mount, 0 ≤ least range < largest range, a half
     /// field of view in (0, π), a positive finite rate and finite non-negative noise.
-    pub fn check(&self) -> Result<(), String> {
-        let sigmas = [
-            self.sigma_range,
-            self.sigma_bearing,
-            self.sigma_range_rate.unwrap_or(0.0),
-        ];
-        if !(self.mount_ahead.is_finite() && self.mount_heading.is_finite()) {
-            Err("its mount must be finite".into())
-        } else if !(self.range.0 >= 0.0 && self.range.0 < self.range.1) {
-            Err(format!(
-                "its range must run from at least 0 m to further, got {:?}",
-                self.range
-            ))
-        } else if !(self.half_fov > 0.0 && self.half_fov < std::f64::consts::PI) {
-            Err(format!(
-                "half its field of view must be in (0, π) rad, got {}",
-                self.half_fov
-            ))
-        } else if !(self.rate > 0.0 && self.rate.is_finite()) {
-            Err(format!(
-                "its rate must be finite and > 0 Hz, got {}",
-                self.rate
-            ))
-        } else if !sigmas.iter().all(|s| *s >= 0.0 && s.is_finite()) {
-            Err(format!("its noise must be finite and ≥ 0, got {sigmas:?}"))
-        } else {
-            Ok(())
+    pub fn check(&self) -> Result<(), BadSetting> {
+        finite("mount_ahead", self.mount_ahead)?;
+        finite("mount_heading", self.mount_heading)?;
+        if !(self.range.0 >= 0.0 && self.range.0 < self.range.1) {
+            return Err(BadSetting::new(
+                "range",
+                format!(
+                    "must run from at least 0 m to further, found {:?}",
+                    self.range
+                ),
+            ));
         }
+        if !(self.half_fov > 0.0 && self.half_fov < std::f64::consts::PI) {
+            return Err(BadSetting::new(
+                "half_fov",
+                format!(
+                    "half the field of view must be in (0, π) rad, found {}",
+                    self.half_fov
+                ),
+            ));
+        }
+        positive("rate", self.rate)?;
+        non_negative("sigma_range", self.sigma_range)?;
+        non_negative("sigma_bearing", self.sigma_bearing)?;
+        if let Some(s) = self.sigma_range_rate {
+            non_negative("sigma_range_rate", s)?;
+        }
+        Ok(())
     }
 
     /// The sensor's position and axis on the car at pose `car`.

@@ -59,20 +59,24 @@ impl LineOfSight {
     /// Checks the settings: finite, the margin ≥ 0, the distances and the cruise > 0, the
     /// gains ≥ 0.
     pub fn check(&self) -> Result<(), MissionError> {
+        use crate::checks::{non_negative, positive};
         let (kp, ki, kd) = self.heading_gains;
         let (feed, sp, si) = self.speed_gains;
-        let positive = [self.lookahead, self.acceptance, self.cruise];
-        let non_negative = [self.margin, kp, ki, kd, feed, sp, si];
-        if positive.iter().all(|v| *v > 0.0 && v.is_finite())
-            && non_negative.iter().all(|v| *v >= 0.0 && v.is_finite())
-        {
-            Ok(())
-        } else {
-            Err(MissionError::Bad(format!(
-                "the line-of-sight baseline needs a finite lookahead, acceptance and cruise \
-                 > 0 and a margin and gains ≥ 0: got {self:?}"
-            )))
+        positive("lookahead", self.lookahead)?;
+        positive("acceptance", self.acceptance)?;
+        positive("cruise", self.cruise)?;
+        for (key, v) in [
+            ("margin", self.margin),
+            ("heading_gains[0]", kp),
+            ("heading_gains[1]", ki),
+            ("heading_gains[2]", kd),
+            ("speed_gains[0]", feed),
+            ("speed_gains[1]", sp),
+            ("speed_gains[2]", si),
+        ] {
+            non_negative(key, v)?;
         }
+        Ok(())
     }
 
     /// The route round `mission`'s ships, from its start to its target.
@@ -194,10 +198,8 @@ impl Controller<N, M> for LineOfSightPilot {
     type Error = MissionError;
 
     fn control(&mut self, t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, MissionError> {
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(MissionError::Run(format!(
-                "the baseline was given a state that is not finite at t = {t} s"
-            )));
+        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(flop_runtime::FlopError::NonFiniteState { index, value }.into());
         }
         let dt = self.last.map_or(0.0, |last| (t - last).max(0.0));
         self.last = Some(t);

@@ -4,11 +4,11 @@
 //! controllers see its true state.
 
 use flop_runtime::supervised::Supervised;
-use flop_runtime::{simulate, FlopController, FlopError, InputLinearisation, Plant, SVector};
+use flop_runtime::{simulate, FlopController, InputLinearisation, Plant, SVector};
 
 use super::baseline::LineOfSight;
 use super::mission::{
-    config, environment, measure, plant, supervise, Mission, MissionError, Outcome, N,
+    config, environment, measure, plant, supervise, Mission, MissionError, MissionOutcome, N,
 };
 use super::plant::Catamaran;
 
@@ -23,13 +23,13 @@ pub enum Pilot {
 }
 
 /// Runs `mission` under FLOP, once [`Mission::check`] accepts it.
-pub fn run(mission: &Mission) -> Result<Outcome, MissionError> {
+pub fn run(mission: &Mission) -> Result<MissionOutcome, MissionError> {
     run_with(mission, &Pilot::Flop)
 }
 
 /// Runs `mission` with `pilot` steering, once [`Mission::check`] accepts it: the craft
 /// is [`environment`], in the current and the wind; the controller sees its true state.
-pub fn run_with(mission: &Mission, pilot: &Pilot) -> Result<Outcome, MissionError> {
+pub fn run_with(mission: &Mission, pilot: &Pilot) -> Result<MissionOutcome, MissionError> {
     mission.check()?;
     let truth = environment(mission);
     let sim = config(mission.horizon);
@@ -38,7 +38,7 @@ pub fn run_with(mission: &Mission, pilot: &Pilot) -> Result<Outcome, MissionErro
     let cost = Catamaran::default_cost();
     let trajectory = match pilot {
         Pilot::Flop => {
-            let at_start = |e: FlopError| MissionError::Run(e.to_string());
+            let at_start = MissionError::Controller;
             let mut controller = FlopController::with_input_reference(
                 plant(mission),
                 cost,

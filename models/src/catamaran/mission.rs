@@ -11,6 +11,7 @@
 use flop_runtime::{FlopController, FlopError, SVector, SimConfig, SimError, Trajectory};
 
 use super::plant::Catamaran;
+use crate::checks::{above, finite, magnitude_at_most, non_negative, positive, within, BadSetting};
 use crate::geometry::{footprint_distance, Footprint, Pose};
 
 /// States (8 declared and 4 actuator states) and inputs.
@@ -223,90 +224,49 @@ impl Mission {
     /// most 30 m/s, a positive arrival radius, bump settings that
     /// are finite and not negative, and a horizon of 0-3600 s.
     pub fn check(&self) -> Result<(), MissionError> {
-        let bad = |what: String| Err(MissionError::Bad(what));
         if self.ships.len() > 2 {
             return Err(MissionError::TooManyShips(self.ships.len()));
         }
-        if !(self.target.0.is_finite() && self.target.1.is_finite()) {
-            return bad(format!("the target must be finite, got {:?}", self.target));
-        }
-        if !(self.start.0.is_finite() && self.start.1.is_finite()) {
-            return bad(format!("the start must be finite, got {:?}", self.start));
-        }
-        if !self.start_heading.is_finite() {
-            return bad(format!(
-                "the start heading must be finite, got {}",
-                self.start_heading
-            ));
-        }
+        finite("target[0]", self.target.0)?;
+        finite("target[1]", self.target.1)?;
+        finite("start[0]", self.start.0)?;
+        finite("start[1]", self.start.1)?;
+        finite("start_heading", self.start_heading)?;
         // A current beyond the craft's top speed could never be stemmed; a wind beyond a
         // storm's is outside what the windage coefficients describe.
-        let speed = |v: (f64, f64)| v.0.hypot(v.1);
-        if !(speed(self.current) <= 5.0) {
-            return bad(format!(
-                "the current must be finite and at most 5 m/s, got {:?}",
-                self.current
-            ));
-        }
-        if !(speed(self.wind) <= 30.0) {
-            return bad(format!(
-                "the wind must be finite and at most 30 m/s, got {:?}",
-                self.wind
-            ));
-        }
+        magnitude_at_most("current", self.current, 5.0, " m/s")?;
+        magnitude_at_most("wind", self.wind, 30.0, " m/s")?;
         for (k, ship) in self.ships.iter().enumerate() {
-            let finite = [
-                ship.x,
-                ship.y,
-                ship.heading,
-                ship.speed,
-                ship.length,
-                ship.beam,
-            ]
-            .iter()
-            .all(|v| v.is_finite());
-            let sized =
-                ship.length > 0.0 && ship.beam > 0.0 && ship.length <= 500.0 && ship.beam <= 100.0;
-            if !(finite && sized && ship.speed.abs() <= 20.0) {
-                return bad(format!(
-                    "ship {} must be finite, 0-500 m long and 0-100 m in beam (both > 0), \
-                     at a speed of at most 20 m/s: {ship:?}",
-                    k + 1
-                ));
+            let key = |field: &str| format!("ships[{k}].{field}");
+            finite(&key("x"), ship.x)?;
+            finite(&key("y"), ship.y)?;
+            finite(&key("heading"), ship.heading)?;
+            above(&key("length"), ship.length, 0.0, 500.0, " m")?;
+            above(&key("beam"), ship.beam, 0.0, 100.0, " m")?;
+            within(&key("speed"), ship.speed, -20.0, 20.0, " m/s")?;
+        }
+        above("arrival_radius", self.arrival_radius, 0.0, f64::MAX, " m")?;
+        match self.term {
+            ShipTerm::Azimuth => non_negative("ship_weight", self.ship_weight)?,
+            ShipTerm::Position { weight, margin } => {
+                non_negative("term.weight", weight)?;
+                non_negative("term.margin", margin)?;
             }
         }
-        if !(self.arrival_radius > 0.0 && self.arrival_radius.is_finite()) {
-            return bad(format!(
-                "the arrival radius must be finite and > 0 m, got {}",
-                self.arrival_radius
-            ));
-        }
-        let (weight, margin) = match self.term {
-            ShipTerm::Azimuth => (self.ship_weight, 0.0),
-            ShipTerm::Position { weight, margin } => (weight, margin),
-        };
-        let settings = [weight, margin, self.sensing_range];
-        let width = self.width_factor > 0.0 && self.width_factor.is_finite();
-        if !(settings.iter().all(|v| *v >= 0.0 && v.is_finite()) && width) {
-            return bad(format!(
-                "the bump's height, margin and range must be finite and ≥ 0, and its width \
-                 factor > 0: got {settings:?} and {}",
-                self.width_factor
-            ));
-        }
-        if !(self.horizon > 0.0 && self.horizon <= 3600.0) {
-            return bad(format!(
-                "the horizon must be 0-3600 s, got {}",
-                self.horizon
-            ));
-        }
+        non_negative("sensing_range", self.sensing_range)?;
+        positive("width_factor", self.width_factor)?;
+        above("horizon", self.horizon, 0.0, 3600.0, " s")?;
         Ok(())
     }
 }
 
+/// The old name of [`MissionOutcome`].
+#[deprecated(since = "0.1.0", note = "renamed `MissionOutcome`")]
+pub type Outcome = MissionOutcome;
+
 /// What a mission's run measured.
 #[derive(Clone, Debug)]
-pub struct Outcome {
+pub struct MissionOutcome {
     /// When the craft came within the arrival radius of the target (s), if it did.
     pub arrival: Option<f64>,
     /// The smallest distance between the craft's outline and each ship's hull until the
@@ -319,20 +279,23 @@ pub struct Outcome {
 /// Why a mission could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum MissionError {
-    /// The plant refused its settings, or the controller or the simulator a step.
+    /// A controller refused a setting or a step.
     #[error("the mission failed: {0}")]
-    Run(String),
+    Controller(#[from] FlopError),
+    /// The simulation stopped: the simulator's error, whatever its controller's type.
+    #[error("the mission failed: {0}")]
+    Sim(Box<dyn std::error::Error + Send + Sync>),
     /// More ships than the plant has terms for.
     #[error("the plant has terms for 2 ships, the mission has {0}")]
     TooManyShips(usize),
-    /// A setting out of range, with what is wrong.
-    #[error("{0}")]
-    Bad(String),
+    /// A setting out of range, named by its key.
+    #[error(transparent)]
+    Setting(#[from] BadSetting),
 }
 
-impl<E: std::fmt::Display> From<SimError<E>> for MissionError {
+impl<E: std::error::Error + Send + Sync + 'static> From<SimError<E>> for MissionError {
     fn from(e: SimError<E>) -> Self {
-        MissionError::Run(e.to_string())
+        MissionError::Sim(Box::new(e))
     }
 }
 
@@ -469,7 +432,7 @@ pub(super) fn supervise(
     })
 }
 
-impl Outcome {
+impl MissionOutcome {
     /// Whether the craft reached the target within the run and kept at least `margin`
     /// (m) from every hull on the way.
     pub fn succeeded(&self, margin: f64) -> bool {
@@ -477,7 +440,7 @@ impl Outcome {
     }
 }
 
-pub(super) fn measure(mission: &Mission, trajectory: Trajectory<N, M>) -> Outcome {
+pub(super) fn measure(mission: &Mission, trajectory: Trajectory<N, M>) -> MissionOutcome {
     let mut arrival = None;
     let mut clearance = vec![f64::INFINITY; mission.ships.len()];
     for (t, x) in trajectory.t.iter().zip(&trajectory.x) {
@@ -491,7 +454,7 @@ pub(super) fn measure(mission: &Mission, trajectory: Trajectory<N, M>) -> Outcom
             }
         }
     }
-    Outcome {
+    MissionOutcome {
         arrival,
         clearance,
         trajectory,

@@ -45,6 +45,15 @@ impl Default for CameraNoise {
 }
 
 impl CameraNoise {
+    /// Checks that the deviations are finite and ≥ 0 and the smoothing in (0, 1], each
+    /// fault named by its key under `noise`.
+    pub fn check(&self) -> Result<(), crate::checks::BadSetting> {
+        use crate::checks::{above, non_negative};
+        non_negative("noise.position", self.position)?;
+        non_negative("noise.angle", self.angle)?;
+        above("noise.smoothing", self.smoothing, 0.0, 1.0, "")
+    }
+
     /// Whether every value is finite, the deviations ≥ 0 and the smoothing in (0, 1].
     pub fn is_sound(&self) -> bool {
         self.position.is_finite()

@@ -2,8 +2,10 @@
 //! state or behind the cameras, at 10 Hz, and what the thesis measures of them.
 
 use flop_runtime::{
-    simulate, Controller, FlopError, Plant, Reference, SVector, SimConfig, Trajectory,
+    simulate, Controller, FlopError, Plant, Reference, SVector, SimConfig, SimError, Trajectory,
 };
+
+use crate::checks::{above, BadSetting};
 
 use super::baseline::{PdGains, PdPilot};
 use super::camera::{Camera, CameraNoise};
@@ -19,18 +21,15 @@ pub const STEP: f64 = 1e-3;
 /// Why a run did not happen or stopped.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum MicroRobotError {
-    /// A setting is out of its range.
+    /// A setting out of its range, named by its key.
     #[error("invalid setting: {0}")]
-    Setting(String),
-    /// The controller or the simulator failed.
+    Setting(#[from] BadSetting),
+    /// The controller refused a setting.
     #[error("the run failed: {0}")]
-    Run(String),
-}
-
-impl From<FlopError> for MicroRobotError {
-    fn from(e: FlopError) -> Self {
-        MicroRobotError::Run(e.to_string())
-    }
+    Controller(#[from] FlopError),
+    /// The simulation stopped.
+    #[error("the run failed: {0}")]
+    Sim(#[from] SimError),
 }
 
 /// A run: the robot (the truth and the controller's model), FLOP's tuning, the
@@ -48,24 +47,17 @@ pub struct Setup {
 }
 
 impl Setup {
-    /// `NonFiniteSetting`-like checks of every value, as a [`MicroRobotError::Setting`].
+    /// Checks every value, each fault a [`MicroRobotError::Setting`] named by its key
+    /// (`tuning.dtau`, `noise.smoothing`, `horizon`).
     pub fn check(&self) -> Result<(), MicroRobotError> {
         self.tuning
-            .check()
-            .map_err(|e| MicroRobotError::Setting(e.to_string()))?;
+            .check_settings()
+            .map_err(|e| e.within("tuning"))?;
         if let Some(c) = &self.camera {
-            if !c.is_sound() {
-                return Err(MicroRobotError::Setting(
-                    "the camera noise (deviations finite and ≥ 0, smoothing in (0, 1])".into(),
-                ));
-            }
+            c.check()?;
         }
-        if !(self.horizon.is_finite() && self.horizon > 0.0 && self.horizon <= 3600.0) {
-            return Err(MicroRobotError::Setting(format!(
-                "the horizon {} s (it must be in (0, 3600] s: an hour is 3.6 million steps)",
-                self.horizon
-            )));
-        }
+        // An hour is 3.6 million steps.
+        above("horizon", self.horizon, 0.0, 3600.0, " s")?;
         Ok(())
     }
 }
@@ -101,9 +93,11 @@ pub fn fly_steered<R: Reference<N>>(
     let plant = setup.robot;
     if let Steering::Pd(gains) = steering {
         if !gains.is_sound() {
-            return Err(MicroRobotError::Setting(
-                "the PD baseline's gains (finite, the position's > 0, the velocity's ≥ 0)".into(),
-            ));
+            return Err(BadSetting::new(
+                "baseline",
+                "the PD gains must be finite, the position's > 0 and the velocity's ≥ 0",
+            )
+            .into());
         }
         let pd = PdPilot::new(&plant, gains, reference);
         return run_controller(setup, pd, start);
@@ -136,7 +130,7 @@ fn run_controller<C: Controller<N, M, Error = FlopError>>(
             &SVector::zeros(),
             &sim,
         )
-        .map_err(|f| MicroRobotError::Run(f.error.to_string()))
+        .map_err(|f| MicroRobotError::Sim(f.error))
     };
     match setup.camera {
         None => run(&mut { controller }),
@@ -296,7 +290,7 @@ pub fn resting_pitch(plant: &MicroRobot, horizon: f64) -> Result<(f64, f64), Mic
         &SVector::zeros(),
         &sim,
     )
-    .map_err(|f| MicroRobotError::Run(f.error.to_string()))?;
+    .map_err(|f| MicroRobotError::Sim(f.error))?;
     let pitches: Vec<f64> = trajectory.x.iter().map(|x| attitude(x).0).collect();
     let last = pitches.last().copied().unwrap_or(0.0);
     let settled = pitches

@@ -12,6 +12,7 @@ use super::flight::{
 use super::paths::{bezier, waypoint_starts, waypoint_states, waypoints, PathShape};
 use super::pilot::Tuning;
 use super::{Design, N};
+use crate::checks::{above, within};
 
 /// Where the robot goes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,22 +100,12 @@ impl Mission {
     /// Every value in its range, or what is not.
     pub fn check(&self) -> Result<(), MicroRobotError> {
         self.setup().check()?;
-        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= 3600.0) {
-            return Err(MicroRobotError::Setting(format!(
-                "the path's duration {} s (it must be in (0, 3600] s)",
-                self.duration
-            )));
-        }
-        if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 50.0) {
-            return Err(MicroRobotError::Setting(format!(
-                "the waypoints' radius {} mm (it must be in (0, 50] mm: the pool is 50 mm wide)",
-                self.radius
-            )));
-        }
-        if !self.noise.is_sound() {
-            return Err(MicroRobotError::Setting(
-                "the camera noise (deviations finite and ≥ 0, smoothing in (0, 1])".into(),
-            ));
+        above("duration", self.duration, 0.0, 3600.0, " s")?;
+        // The pool is 50 mm wide.
+        above("radius", self.radius, 0.0, 50.0, " mm")?;
+        self.noise.check()?;
+        for (k, d) in self.start_shift.iter().enumerate() {
+            within(&format!("start_shift[{k}]"), *d, -25.0, 25.0, " mm")?;
         }
         Ok(())
     }
@@ -160,35 +151,39 @@ impl Mission {
     }
 }
 
+/// The old name of [`RobotOutcome`].
+#[deprecated(since = "0.1.0", note = "renamed `RobotOutcome`")]
+pub type Outcome = RobotOutcome;
+
 /// What a run measured.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Outcome {
+pub enum RobotOutcome {
     /// A waypoint run.
     Waypoints(WaypointResult),
     /// A Bézier run.
     Path(PathResult),
 }
 
-impl Outcome {
+impl RobotOutcome {
     /// The run.
     pub fn trajectory(&self) -> &flop_runtime::Trajectory<N, { super::M }> {
         match self {
-            Outcome::Waypoints(w) => &w.trajectory,
-            Outcome::Path(p) => &p.trajectory,
+            RobotOutcome::Waypoints(w) => &w.trajectory,
+            RobotOutcome::Path(p) => &p.trajectory,
         }
     }
 
     /// The final pitch and yaw errors (rad).
     pub fn attitude_errors(&self) -> (f64, f64) {
         match self {
-            Outcome::Waypoints(w) => (w.pitch_error, w.yaw_error),
-            Outcome::Path(p) => (p.pitch_error, p.yaw_error),
+            RobotOutcome::Waypoints(w) => (w.pitch_error, w.yaw_error),
+            RobotOutcome::Path(p) => (p.pitch_error, p.yaw_error),
         }
     }
 }
 
 /// Flies `mission` under FLOP once [`Mission::check`] accepts it.
-pub fn fly_mission(mission: &Mission) -> Result<Outcome, MicroRobotError> {
+pub fn fly_mission(mission: &Mission) -> Result<RobotOutcome, MicroRobotError> {
     fly_mission_steered(mission, Steering::Flop)
 }
 
@@ -196,7 +191,7 @@ pub fn fly_mission(mission: &Mission) -> Result<Outcome, MicroRobotError> {
 pub fn fly_mission_steered(
     mission: &Mission,
     steering: Steering,
-) -> Result<Outcome, MicroRobotError> {
+) -> Result<RobotOutcome, MicroRobotError> {
     mission.check()?;
     let setup = mission.setup();
     let start = mission.start_pose();
@@ -204,7 +199,7 @@ pub fn fly_mission_steered(
         Some(shape) => {
             let reference = shape.reference(PATH_START, mission.duration)?;
             let trajectory = fly_steered(&setup, steering, reference, true, &start)?;
-            Ok(Outcome::Path(path_result(
+            Ok(RobotOutcome::Path(path_result(
                 trajectory,
                 shape,
                 PATH_START,
@@ -219,7 +214,7 @@ pub fn fly_mission_steered(
                 false,
                 &start,
             )?;
-            Ok(Outcome::Waypoints(waypoint_result(
+            Ok(RobotOutcome::Waypoints(waypoint_result(
                 trajectory,
                 &waypoint_states(&start),
                 mission.radius,

@@ -55,6 +55,17 @@ impl Tuning {
         cost
     }
 
+    /// Checks every weight finite and ≥ 0, R and Δτ finite and > 0, each fault named by
+    /// its key.
+    pub fn check_settings(&self) -> Result<(), crate::checks::BadSetting> {
+        use crate::checks::{non_negative, positive};
+        non_negative("position", self.position)?;
+        non_negative("velocity", self.velocity)?;
+        non_negative("direction", self.direction)?;
+        positive("force", self.force)?;
+        positive("dtau", self.dtau)
+    }
+
     /// `NonFiniteSetting` unless every weight is finite and ≥ 0, R and Δτ > 0.
     pub fn check(&self) -> Result<(), FlopError> {
         let weights = [self.position, self.velocity, self.direction];

@@ -14,7 +14,7 @@
 //! 70 m and stopped the stage 3 m above the pad, which then climbed away: a floor the
 //! law cannot go under makes braking early unrecoverable.
 
-use flop_runtime::{Controller, SVector};
+use flop_runtime::{Controller, FlopError, SVector};
 
 use super::guidance::guided_attitude;
 use super::landing::{
@@ -58,20 +58,16 @@ impl Default for Hoverslam {
 impl Hoverslam {
     /// Checks the settings: finite and > 0.
     pub fn check(&self) -> Result<(), LandingError> {
-        let all = [
-            self.attitude_frequency,
-            self.attitude_damping,
-            self.touchdown_speed,
-            self.deceleration,
-            self.speed_gain,
-        ];
-        if all.iter().all(|v| *v > 0.0 && v.is_finite()) {
-            Ok(())
-        } else {
-            Err(LandingError::Bad(format!(
-                "the baseline's frequency, damping, speed, deceleration and gain must be finite and > 0: {self:?}"
-            )))
+        for (key, v) in [
+            ("attitude_frequency", self.attitude_frequency),
+            ("attitude_damping", self.attitude_damping),
+            ("touchdown_speed", self.touchdown_speed),
+            ("deceleration", self.deceleration),
+            ("speed_gain", self.speed_gain),
+        ] {
+            crate::checks::positive(key, v)?;
         }
+        Ok(())
     }
 }
 
@@ -110,11 +106,9 @@ fn relative(q: [f64; 4], p: [f64; 4]) -> [f64; 4] {
 impl Controller<N, M> for HoverslamPilot {
     type Error = LandingError;
 
-    fn control(&mut self, t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, LandingError> {
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(LandingError::Run(format!(
-                "the baseline was given a state that is not finite at t = {t} s"
-            )));
+    fn control(&mut self, _t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, LandingError> {
+        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(FlopError::NonFiniteState { index, value }.into());
         }
         let p = &self.model.params;
         let q = [x[3], x[4], x[5], x[6]];

@@ -72,7 +72,7 @@ pub fn run_with(landing: &Landing, pilot: &Pilot) -> Result<Option<Touchdown>, L
     };
     match pilot {
         Pilot::Flop => {
-            let at_start = |e: FlopError| LandingError::Run(e.to_string());
+            let at_start = LandingError::Controller;
             let mut controller = FlopController::with_input_reference(
                 plant,
                 cost,
@@ -107,13 +107,11 @@ pub fn run_with(landing: &Landing, pilot: &Pilot) -> Result<Option<Touchdown>, L
 /// fly through one `dyn Controller`.
 struct Refused<C>(C);
 
-impl<C: Controller<N, M>> Controller<N, M> for Refused<C> {
+impl<C: Controller<N, M, Error = FlopError>> Controller<N, M> for Refused<C> {
     type Error = LandingError;
 
     fn control(&mut self, t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, LandingError> {
-        self.0
-            .control(t, x)
-            .map_err(|e| LandingError::Run(e.to_string()))
+        self.0.control(t, x).map_err(LandingError::Controller)
     }
 
     fn penalty_terms(&self) -> &'static [&'static str] {

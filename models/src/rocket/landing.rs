@@ -17,7 +17,11 @@
 //! The engines cannot throttle below [`MIN_THROTTLE`], so the stage cannot hover and the
 //! burn must be timed; the schedule does the timing ([`ignition_altitude`]).
 
-use flop_runtime::{Plant, Recorder, SVector, Sample, SimConfig, SimError, Trajectory};
+use flop_runtime::{
+    FlopError, PhaseError, Plant, Recorder, SVector, Sample, SimConfig, SimError, Trajectory,
+};
+
+use crate::checks::{above, finite, non_negative, positive, within, BadSetting};
 
 use super::{pitched, M, N};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
@@ -190,89 +194,76 @@ impl Landing {
     /// 0-600 s, the tuning's weights ≥ 0 and its Δτ, deceleration and speed > 0, its
     /// largest tilt under 60°.
     pub fn check(&self) -> Result<(), LandingError> {
-        let bad = |what: String| Err(LandingError::Bad(what));
-        let all = [
-            self.altitude,
-            self.descent_speed,
-            self.drift.0,
-            self.drift.1,
-            self.offset.0,
-            self.offset.1,
-            self.tilt,
-            self.fuel,
-            self.wind.0,
-            self.wind.1,
-            self.horizon,
-        ];
+        within("altitude", self.altitude, 20.0, 30_000.0, " m")?;
+        within("descent_speed", self.descent_speed, 0.0, 1500.0, " m/s")?;
+        finite("drift[0]", self.drift.0)?;
+        finite("drift[1]", self.drift.1)?;
+        finite("offset[0]", self.offset.0)?;
+        finite("offset[1]", self.offset.1)?;
+        if !(self.tilt.is_finite() && self.tilt.abs() < 30f64.to_radians()) {
+            return Err(BadSetting::new(
+                "tilt",
+                format!("must be under 30° (0.52 rad), found {} rad", self.tilt),
+            )
+            .into());
+        }
+        within("fuel", self.fuel, 0.0, 30_000.0, " kg")?;
+        if !(self.wind.0.hypot(self.wind.1) < 40.0) {
+            return Err(BadSetting::new(
+                "wind",
+                format!("must be under 40 m/s in size, found {:?}", self.wind),
+            )
+            .into());
+        }
+        above("horizon", self.horizon, 0.0, 600.0, " s")?;
         let u = &self.uncertainty;
-        if ![u.dry_mass, u.axial, u.cross, u.thrust]
-            .iter()
-            .all(|f| (0.5..=1.5).contains(f))
-        {
-            return bad(format!("the uncertainty's factors must be 0.5-1.5: {u:?}"));
+        for (key, f) in [
+            ("uncertainty.dry_mass", u.dry_mass),
+            ("uncertainty.axial", u.axial),
+            ("uncertainty.cross", u.cross),
+            ("uncertainty.thrust", u.thrust),
+        ] {
+            within(key, f, 0.5, 1.5, " (a factor on the model)")?;
         }
-        if !all.iter().all(|v| v.is_finite()) {
-            return bad(format!("every setting must be finite: {self:?}"));
+        self.tuning.check().map_err(|e| e.within("tuning"))?;
+        Ok(())
+    }
+}
+
+impl LandingTuning {
+    /// Checks the settings: the weights finite and ≥ 0; the deceleration, touchdown
+    /// speed, Δτ, input weights, guidance time, largest tilt, approach speed and upright
+    /// height finite and > 0; the largest tilt under 60°.
+    pub fn check(&self) -> Result<(), BadSetting> {
+        for (key, w) in [
+            ("attitude", self.attitude),
+            ("velocity", self.velocity),
+            ("rates", self.rates),
+            ("position", self.position),
+        ] {
+            non_negative(key, w)?;
         }
-        if !(20.0..=30_000.0).contains(&self.altitude) {
-            return bad(format!(
-                "the altitude must be 20 m-30 km, got {} m",
-                self.altitude
-            ));
+        let (ra, rb, rc) = self.input_weights;
+        for (key, v) in [
+            ("deceleration", self.deceleration),
+            ("touchdown_speed", self.touchdown_speed),
+            ("dtau", self.dtau),
+            ("input_weights[0]", ra),
+            ("input_weights[1]", rb),
+            ("input_weights[2]", rc),
+            ("guidance_time", self.guidance_time),
+            ("approach_speed", self.approach_speed),
+            ("upright_below", self.upright_below),
+        ] {
+            positive(key, v)?;
         }
-        if !(0.0..=1500.0).contains(&self.descent_speed) {
-            return bad(format!(
-                "the descent speed must be 0-1500 m/s, got {}",
-                self.descent_speed
-            ));
-        }
-        if self.tilt.abs() >= 30f64.to_radians() {
-            return bad(format!("the tilt must be under 30°, got {} rad", self.tilt));
-        }
-        if !(0.0..=30_000.0).contains(&self.fuel) {
-            return bad(format!(
-                "the propellant must be 0-30,000 kg, got {}",
-                self.fuel
-            ));
-        }
-        if self.wind.0.hypot(self.wind.1) >= 40.0 {
-            return bad(format!(
-                "the wind must be under 40 m/s, got {:?}",
-                self.wind
-            ));
-        }
-        if !(self.horizon > 0.0 && self.horizon <= 600.0) {
-            return bad(format!("the horizon must be 0-600 s, got {}", self.horizon));
-        }
-        let t = &self.tuning;
-        let (ra, rb, rc) = t.input_weights;
-        let weights = [t.attitude, t.velocity, t.rates, t.position];
-        let positive = [
-            t.deceleration,
-            t.touchdown_speed,
-            t.dtau,
-            ra,
-            rb,
-            rc,
-            t.guidance_time,
-            t.max_tilt,
-            t.approach_speed,
-            t.upright_below,
-        ];
-        if !(weights.iter().all(|w| *w >= 0.0 && w.is_finite())
-            && positive.iter().all(|v| *v > 0.0 && v.is_finite()))
-        {
-            return bad(format!(
-                "the tuning's weights must be finite and ≥ 0, its deceleration, touchdown \
-                 speed, Δτ, input weights, guidance time, tilt and approach speed finite and > 0: {t:?}"
-            ));
-        }
-        if t.max_tilt >= 60f64.to_radians() {
-            return bad(format!(
-                "the largest tilt must be under 60°, got {} rad",
-                t.max_tilt
-            ));
-        }
+        above(
+            "max_tilt",
+            self.max_tilt,
+            0.0,
+            60f64.to_radians(),
+            " rad (under 60°)",
+        )?;
         Ok(())
     }
 }
@@ -314,20 +305,27 @@ pub const LIMITS: TouchdownLimits = TouchdownLimits {
     miss: 43.0,
 };
 
-/// Why a landing could not be flown.
+/// Why a landing (or a whole descent) could not be flown.
 #[derive(Debug, thiserror::Error)]
 pub enum LandingError {
-    /// A setting out of range, with what is wrong.
-    #[error("{0}")]
-    Bad(String),
-    /// The controller or the simulator refused a step.
+    /// A setting out of range, named by its key.
+    #[error(transparent)]
+    Setting(#[from] BadSetting),
+    /// A controller refused a setting or a step.
     #[error("the landing failed: {0}")]
-    Run(String),
+    Controller(#[from] FlopError),
+    /// The whole descent's phases could not be scheduled.
+    #[error("the descent's phases: {0}")]
+    Phases(#[from] PhaseError),
+    /// The simulation stopped (a controller's error, a divergence, settings the
+    /// simulator refused): the simulator's error, whatever its controller's type.
+    #[error("the landing failed: {0}")]
+    Sim(Box<dyn std::error::Error + Send + Sync>),
 }
 
-impl<E: std::fmt::Display> From<SimError<E>> for LandingError {
+impl<E: std::error::Error + Send + Sync + 'static> From<SimError<E>> for LandingError {
     fn from(e: SimError<E>) -> Self {
-        LandingError::Run(e.to_string())
+        LandingError::Sim(Box::new(e))
     }
 }
 

@@ -29,8 +29,8 @@
 
 use flop_runtime::supervised::Supervised;
 use flop_runtime::{
-    simulate_into, CostSpec, FlopError, InputLinearisation, Phase, Plant, SVector, Schedule,
-    Switch, Trajectory,
+    simulate_into, CostSpec, InputLinearisation, Phase, Plant, SVector, Schedule, Switch,
+    Trajectory,
 };
 
 use super::landing::{
@@ -46,8 +46,12 @@ pub use super::ignition::IGNITION_CEILING;
 pub use super::measured::MissionResult;
 use super::measured::Stretch;
 use super::phases::{braked, flipped, ignition};
-pub use super::phases::{FLIP_TOLERANCE, PHASES, PHASE_ENGINES, PHASE_FINS, SETTLED_RATE};
+pub use super::phases::{
+    COAST, DESCENT, ENTRY_BURN, FLIP, FLIP_TOLERANCE, LANDING, PHASES, PHASE_ENGINES, PHASE_FINS,
+    SETTLED_RATE,
+};
 pub use super::steering::{CUT_OFF_FASTEST, CUT_OFF_SLOWEST};
+use crate::checks::{above, non_negative, positive, within, BadSetting};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
 /// How far short of the pad the nominal flight starts (m): where its calm flight came
@@ -200,82 +204,74 @@ impl Mission {
     /// the landing's checks on the rest; the tuning's weights ≥ 0, its Δτ, guidance time
     /// and lean > 0, the lean 1-45°.
     pub fn check(&self) -> Result<(), LandingError> {
-        let bad = |what: String| Err(LandingError::Bad(what));
-        let all = [
-            self.altitude,
-            self.speed,
-            self.climb,
-            self.pitch,
-            self.downrange,
-            self.fuel,
-            self.entry_altitude,
-            self.entry_speed,
+        use std::f64::consts::{FRAC_PI_2, PI};
+        within("altitude", self.altitude, 40.0e3, 150.0e3, " m")?;
+        if !(self.entry_altitude.is_finite()
+            && self.entry_altitude >= 20.0e3
+            && self.entry_altitude < self.altitude)
+        {
+            return Err(BadSetting::new(
+                "entry_altitude",
+                format!(
+                    "must be 20 km or more and below the altitude at the flip ({} m), found {} m",
+                    self.altitude, self.entry_altitude
+                ),
+            )
+            .into());
+        }
+        within("speed", self.speed, 0.0, 4000.0, " m/s")?;
+        within("entry_speed", self.entry_speed, 300.0, 2000.0, " m/s")?;
+        within("climb", self.climb, -FRAC_PI_2, FRAC_PI_2, " rad (±90°)")?;
+        within("pitch", self.pitch, -PI, PI, " rad (±180°)")?;
+        within(
+            "entry_angle",
             self.entry_angle,
-            self.horizon,
-        ];
-        if !all.iter().all(|v| v.is_finite()) {
-            return bad(format!("every setting must be finite: {self:?}"));
+            0.0,
+            FRAC_PI_2,
+            " rad (0-90°)",
+        )?;
+        within("fuel", self.fuel, 0.0, 60.0e3, " kg")?;
+        within("downrange", self.downrange, -2.0e6, 2.0e6, " m")?;
+        above("horizon", self.horizon, 0.0, 1800.0, " s")?;
+        // The landing's own checks on the wind, the uncertainty and its tuning, each
+        // named by the mission's key.
+        match self.burn().check() {
+            Err(LandingError::Setting(e)) => {
+                let e = match e.key.strip_prefix("tuning.") {
+                    Some(rest) => BadSetting::new(format!("landing.{rest}"), e.message),
+                    None => e,
+                };
+                return Err(e.into());
+            }
+            other => other?,
         }
-        if !(40.0e3..=150.0e3).contains(&self.altitude)
-            || !(20.0e3..self.altitude).contains(&self.entry_altitude)
-        {
-            return bad(format!(
-                "the altitude must be 40-150 km and the entry burn's 20 km or more below it, \
-                 got {} m and {} m",
-                self.altitude, self.entry_altitude
-            ));
-        }
-        if !(0.0..=4000.0).contains(&self.speed) || !(300.0..=2000.0).contains(&self.entry_speed) {
-            return bad(format!(
-                "the speed must be 0-4,000 m/s and the re-entry speed 300-2,000 m/s, got {} \
-                 and {}",
-                self.speed, self.entry_speed
-            ));
-        }
-        if self.climb.abs() > std::f64::consts::FRAC_PI_2
-            || self.pitch.abs() > std::f64::consts::PI
-            || !(0.0..=std::f64::consts::FRAC_PI_2).contains(&self.entry_angle)
-        {
-            return bad(format!(
-                "the climb must be within ±90°, the pitch within ±180° and the entry angle \
-                 0-90°, got {}, {} and {} rad",
-                self.climb, self.pitch, self.entry_angle
-            ));
-        }
-        if !(0.0..=60.0e3).contains(&self.fuel) || self.downrange.abs() > 2.0e6 {
-            return bad(format!(
-                "the propellant must be 0-60,000 kg and the downrange distance within 2,000 \
-                 km, got {:e} kg and {:e} m",
-                self.fuel, self.downrange
-            ));
-        }
-        if !(self.horizon > 0.0 && self.horizon <= 1800.0) {
-            return bad(format!(
-                "the horizon must be 0-1,800 s, got {}",
-                self.horizon
-            ));
-        }
-        // The landing's own checks on the wind, the uncertainty and its tuning.
-        self.burn().check()?;
         let t = &self.tuning;
+        for (key, w) in [
+            ("tuning.attitude", t.attitude),
+            ("tuning.rates", t.rates),
+            ("tuning.velocity", t.velocity),
+        ] {
+            non_negative(key, w)?;
+        }
         let (ra, rb, rc, rd) = t.input_weights;
-        let re = t.roll_weight;
-        let weights = [t.attitude, t.rates, t.velocity];
-        let positive = [t.dtau, ra, rb, rc, rd, re, t.guidance_time, t.max_lean];
-        if !(weights.iter().all(|w| *w >= 0.0 && w.is_finite())
-            && positive.iter().all(|v| *v > 0.0 && v.is_finite()))
-        {
-            return bad(format!(
-                "the tuning's weights must be finite and ≥ 0, its Δτ, input weights, guidance \
-                 time and lean finite and > 0: {t:?}"
-            ));
+        for (key, v) in [
+            ("tuning.dtau", t.dtau),
+            ("tuning.input_weights[0]", ra),
+            ("tuning.input_weights[1]", rb),
+            ("tuning.input_weights[2]", rc),
+            ("tuning.input_weights[3]", rd),
+            ("tuning.roll_weight", t.roll_weight),
+            ("tuning.guidance_time", t.guidance_time),
+        ] {
+            positive(key, v)?;
         }
-        if !(1f64.to_radians()..=45f64.to_radians()).contains(&t.max_lean) {
-            return bad(format!(
-                "the descent's largest lean must be 1-45° (its table's step is 1°), got {:.2}°",
-                t.max_lean.to_degrees()
-            ));
-        }
+        within(
+            "tuning.max_lean",
+            t.max_lean,
+            1f64.to_radians(),
+            45f64.to_radians(),
+            " rad (1-45°: its table's step is 1°)",
+        )?;
         Ok(())
     }
 
@@ -310,16 +306,16 @@ fn phase_params(mission: &Mission, k: usize) -> RocketParams {
     let mut p = landing::plant(&mission.burn()).params;
     (p.engines, p.fins) = (PHASE_ENGINES[k], PHASE_FINS[k]);
     let t = &mission.tuning;
-    if k < 4 {
+    if k < LANDING {
         (p.w_att, p.w_rate, p.w_pos) = (t.attitude, t.rates, 0.0);
         // Only the entry burn weighs its velocity (against v_T, set as it flies).
-        p.w_vel = if k == 2 { t.velocity } else { 0.0 };
+        p.w_vel = if k == ENTRY_BURN { t.velocity } else { 0.0 };
         // The flip's attitude: pitched 180°, the engines forward.
         let q = pitched(std::f64::consts::PI);
         (p.qt0, p.qt1, p.qt2, p.qt3) = (q[0], q[1], q[2], q[3]);
         // The entry burn's v_T has no schedule; the descent keeps the landing's a_ref
         // and v_touch, which its switch reads (its velocity weight is 0).
-        if k == 2 {
+        if k == ENTRY_BURN {
             p.a_ref = 0.0;
             // |v_T| is the re-entry speed from the start, so that the burn's end is read
             // right on entry; the supervisor gives v_T its direction.
@@ -334,7 +330,7 @@ fn phase_cost(mission: &Mission, k: usize) -> CostSpec<N, M> {
     let mut cost = Rocket::default_cost();
     // The fins' and the roll's weights are the mission's in every phase (the landing
     // burn's tuning has none for the fins: its study flies with them stowed).
-    let (dtau, (throttle, gimbal, torque, fin)) = if k < 4 {
+    let (dtau, (throttle, gimbal, torque, fin)) = if k < LANDING {
         (mission.tuning.dtau, mission.tuning.input_weights)
     } else {
         let (a, b, c) = mission.landing.input_weights;
@@ -373,21 +369,21 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
             .until(until)
     };
     let phases = [
-        phase(0, Switch::When(flipped)),
+        phase(FLIP, Switch::When(flipped)),
+        // The coast ends at the entry altitude: the state `down` above −altitude.
         phase(
-            1,
+            COAST,
             Switch::StateAbove {
                 state: 2,
                 value: -mission.entry_altitude,
             },
         ),
-        phase(2, Switch::When(braked)),
-        phase(3, Switch::When(ignition)),
-        phase(4, Switch::Never),
+        phase(ENTRY_BURN, Switch::When(braked)),
+        phase(DESCENT, Switch::When(ignition)),
+        phase(LANDING, Switch::Never),
     ];
-    let refused = |e: FlopError| LandingError::Run(e.to_string());
-    let mut schedule = Schedule::with_linearisation(model, phases, InputLinearisation::EveryStep)
-        .map_err(|e| LandingError::Run(e.to_string()))?;
+    let refused = LandingError::Controller;
+    let mut schedule = Schedule::with_linearisation(model, phases, InputLinearisation::EveryStep)?;
     let sim = config(mission.horizon);
     schedule
         .controller_mut()
@@ -420,7 +416,7 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         };
         c.update_params(|p| {
             (p.qt0, p.qt1, p.qt2, p.qt3) = (q[0], q[1], q[2], q[3]);
-            if k == 2 {
+            if k == ENTRY_BURN {
                 // The burn ends when the speed is down to |v_T| (`braked`, read at the
                 // next period's start). Aimed, the supervisor sets |v_T| just over the
                 // speed on the cut (the speed only falls in the burn, so the cut holds),
@@ -447,7 +443,7 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
                 };
                 (p.vt_n, p.vt_e, p.vt_d) = (v[0], v[1], v[2]);
             }
-            if k == 4 {
+            if k == LANDING {
                 // The landing burn's velocity penalty weighs the fall alone: the drift is
                 // the attitude's to take off (guided), as the stage lights with 90-140 m/s
                 // of it, and a penalty on it drove the throttle up to brake the drift
@@ -499,7 +495,7 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
             &Default::default(),
             &mut stretch,
         )
-        .map_err(|e| LandingError::Run(e.to_string()))?;
+        .map_err(LandingError::from)?;
         let down = stretch.down;
         let Some((t, last, now)) = stretch.last else {
             break;

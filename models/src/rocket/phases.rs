@@ -9,8 +9,19 @@ use super::landing;
 use super::N;
 use crate::rigid_bodies::RocketParams;
 
-/// The phases' names, in order.
+/// The phases' names, in order: [`FLIP`], [`COAST`], [`ENTRY_BURN`], [`DESCENT`],
+/// [`LANDING`] are their indices.
 pub const PHASES: [&str; 5] = ["flip", "coast", "entry burn", "descent", "landing"];
+/// The flip to the attitude of the entry (pitched 180°, the engines forward).
+pub const FLIP: usize = 0;
+/// The coast to the entry altitude, the engines off.
+pub const COAST: usize = 1;
+/// The entry burn, three engines braking to the re-entry speed.
+pub const ENTRY_BURN: usize = 2;
+/// The descent through the lower air, the grid fins steering.
+pub const DESCENT: usize = 3;
+/// The landing burn.
+pub const LANDING: usize = 4;
 /// The engines lit in each phase.
 pub const PHASE_ENGINES: [f64; 5] = [0.0, 0.0, 3.0, 0.0, 1.0];
 /// Whether the grid fins are deployed in each phase (1) or stowed (0).

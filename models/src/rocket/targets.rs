@@ -12,6 +12,7 @@ use super::attitude::{pointing, unit};
 use super::burn_aim::BurnAim;
 use super::landing::{LandingTuning, FIN_LIMIT};
 use super::lean::lean_for;
+use super::phases::{COAST, DESCENT};
 use super::steering::{
     against_the_air, descent_guidance, entry_velocity, EntryAim, EntryCorrector,
 };
@@ -99,7 +100,8 @@ impl Targets {
         p: &RocketParams,
     ) -> Option<([f64; 4], Option<EntryAim>)> {
         // The drag the flight has met, in the coast and the descent (the engines off).
-        self.drag.update(t, x, &self.descent, k == 1 || k == 3);
+        self.drag
+            .update(t, x, &self.descent, k == COAST || k == DESCENT);
         let known = self.drag.scaled(&self.descent);
         // The controller's plant with the measured drag, for the lean and the guidance.
         let model = self.drag.scaled_plant(plant);

@@ -31,7 +31,9 @@ use serde::{Deserialize, Serialize};
 use crate::catamaran::baseline::LineOfSight;
 use crate::catamaran::campaign::{self, MARGIN};
 use crate::catamaran::flight::{run_with, Pilot};
-use crate::catamaran::mission::{Mission, Outcome as Flight, Ship, ShipTerm, M, N};
+use crate::catamaran::mission::{
+    Mission, MissionError, MissionOutcome as Flight, Ship, ShipTerm, M, N,
+};
 use crate::catamaran::Catamaran;
 use crate::say;
 
@@ -441,12 +443,15 @@ impl Study for CatamaranStudy {
                 ),
             ));
         }
-        s.mission
-            .check()
-            .map_err(|e| Setting::whole(e.to_string()))?;
-        s.baseline
-            .check()
-            .map_err(|e| Setting::whole(e.to_string()))
+        // The model's own checks, each fault at its key in the scenario file.
+        let at = |table: &'static str| {
+            move |e: MissionError| match e {
+                MissionError::Setting(b) => Setting::new(&format!("{table}.{}", b.key), b.message),
+                other => Setting::whole(other.to_string()),
+            }
+        };
+        s.mission.check().map_err(at("mission"))?;
+        s.baseline.check().map_err(at("baseline"))
     }
 
     fn run(&self, s: &CatamaranScenario, out: &mut Output) -> Result<(), StudyError> {

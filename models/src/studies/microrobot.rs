@@ -23,8 +23,10 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::microrobot::baseline::PdGains;
-use crate::microrobot::flight::{attitude, Steering};
-use crate::microrobot::mission::{fly_mission_steered, position, Mission, Outcome as Run, Route};
+use crate::microrobot::flight::{attitude, MicroRobotError, Steering};
+use crate::microrobot::mission::{
+    fly_mission_steered, position, Mission, RobotOutcome as Run, Route,
+};
 use crate::microrobot::{Design, MicroRobot, M, N};
 use crate::say;
 
@@ -405,7 +407,11 @@ impl Study for MicroRobotStudy {
                 "the PD gains must be finite, the position's > 0 and the velocity's ≥ 0",
             ));
         }
-        s.mission.check().map_err(|e| Setting::whole(e.to_string()))
+        // The model's own checks, each fault at its key in the scenario file.
+        s.mission.check().map_err(|e| match e {
+            MicroRobotError::Setting(b) => Setting::new(&format!("mission.{}", b.key), b.message),
+            other => Setting::whole(other.to_string()),
+        })
     }
 
     fn run(&self, s: &MicroRobotScenario, out: &mut Output) -> Result<(), StudyError> {

@@ -26,7 +26,8 @@ use crate::rocket::baseline::Hoverslam;
 use crate::rocket::campaign::{drawn, drawn_descent};
 use crate::rocket::flight::{run_with, Pilot};
 use crate::rocket::landing::{
-    base_altitude, ignition_altitude, plant, Landing, Touchdown, TouchdownLimits, LIMITS,
+    base_altitude, ignition_altitude, plant, Landing, LandingError, Touchdown, TouchdownLimits,
+    LIMITS,
 };
 use crate::rocket::mission::{fly as fly_mission, Mission, PHASES};
 use crate::rocket::{rigid_body, Rocket, M, N};
@@ -409,15 +410,21 @@ impl Study for RocketStudy {
     }
 
     fn check(&self, s: &RocketScenario) -> Result<(), Setting> {
-        let whole = |e: crate::rocket::landing::LandingError| Setting::whole(e.to_string());
+        // The model's own checks, each fault at its key in the scenario file.
+        let at = |table: &'static str| {
+            move |e: LandingError| match e {
+                LandingError::Setting(b) => Setting::new(&format!("{table}.{}", b.key), b.message),
+                other => Setting::whole(other.to_string()),
+            }
+        };
         match s {
             RocketScenario::LandingBurn {
                 landing, baseline, ..
             } => {
-                landing.check().map_err(whole)?;
-                baseline.check().map_err(whole)
+                landing.check().map_err(at("landing"))?;
+                baseline.check().map_err(at("baseline"))
             }
-            RocketScenario::Descent { mission } => mission.check().map_err(whole),
+            RocketScenario::Descent { mission } => mission.check().map_err(at("mission")),
         }
     }
 

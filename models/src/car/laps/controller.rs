@@ -7,7 +7,7 @@ use super::manoeuvres::{LapTuning, Manoeuvre};
 use super::plan::Plan;
 use super::{LapError, FLAT_OUT, LAP_REAR_BRAKE_LIMIT, WHEEL_POWER};
 use crate::car::bike::Bike;
-use crate::car::cornering::{config, flop, M, N};
+use crate::car::bike::{config, flop, M, N};
 use crate::car::track::Track;
 use crate::car::traffic::UP;
 

@@ -4,7 +4,7 @@ use flop_runtime::Plant;
 
 use super::LapError;
 use crate::car::bike::Bike;
-use crate::car::cornering::{M, N};
+use crate::car::bike::{M, N};
 
 /// The bike's terms in a lap: the weights that every manoeuvre shares.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,20 +69,11 @@ impl LapTuning {
             ("dtau", self.dtau),
             ("corner_radius", self.corner_radius),
         ];
-        let bad = |name: &str, value: f64, what: &str| {
-            Err(LapError::Run(format!(
-                "the lap tuning's {name} must be {what}, got {value}"
-            )))
-        };
         for (name, value) in weights {
-            if !(value >= 0.0 && value.is_finite()) {
-                return bad(name, value, "finite and ≥ 0");
-            }
+            crate::checks::non_negative(name, value)?;
         }
         for (name, value) in positive {
-            if !(value > 0.0 && value.is_finite()) {
-                return bad(name, value, "finite and > 0");
-            }
+            crate::checks::positive(name, value)?;
         }
         Ok(())
     }

@@ -80,13 +80,19 @@ pub enum LapError {
         /// What is wrong.
         what: String,
     },
-    /// The controller or the simulator refused a step or a setting.
+    /// A tuning's setting out of range, named by its key.
+    #[error("the lap tuning's {0}")]
+    Setting(#[from] crate::checks::BadSetting),
+    /// The controller refused a setting.
     #[error("the run failed: {0}")]
-    Run(String),
-}
-
-impl From<FlopError> for LapError {
-    fn from(e: FlopError) -> Self {
-        LapError::Run(e.to_string())
-    }
+    Controller(#[from] FlopError),
+    /// The simulation stopped.
+    #[error("the run failed: {0}")]
+    Sim(#[from] flop_runtime::SimError),
+    /// The track could not be built.
+    #[error("the track: {0}")]
+    Track(#[from] crate::car::track::TrackError),
+    /// argmin's search stopped.
+    #[error("Nelder-Mead: {0}")]
+    Search(String),
 }

@@ -251,7 +251,7 @@ pub fn flat_out_speed(plant: &Bike, speed: f64, distance: f64) -> f64 {
         0.0
     };
     for _ in 0..steps {
-        let drive = (2.0 * crate::car::cornering::DRIVE_LIMIT / p.r_w).min(WHEEL_POWER / v);
+        let drive = (2.0 * crate::car::bike::DRIVE_LIMIT / p.r_w).min(WHEEL_POWER / v);
         let resist = 0.5 * p.rho * p.area * p.cd * v * v + (p.mu0 + p.mu1 * v * v) * p.m * p.g;
         let a = (drive - resist) / p.m;
         // v dv/ds = a.

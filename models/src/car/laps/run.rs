@@ -8,7 +8,7 @@ use super::manoeuvres::{LapTuning, Manoeuvre};
 use super::plan::Plan;
 use super::{LapError, LAP_REAR_BRAKE_LIMIT};
 use crate::car::bike::Bike;
-use crate::car::cornering::{config, straight, M, N};
+use crate::car::bike::{config, straight, M, N};
 use crate::car::track::Track;
 use crate::car::traffic::{Pose, UP};
 
@@ -180,7 +180,7 @@ fn drive_for(
         &Perturbations::default(),
         &mut recorder,
     )
-    .map_err(|e| LapError::Run(e.to_string()))?;
+    .map_err(LapError::from)?;
     Ok(recorder.outcome)
 }
 
@@ -234,7 +234,7 @@ impl Recorder<N, M> for LapRecorder<'_> {
         };
         let outside = track.outside(&pose, &UP, self.segment);
         if outside > 0.0 {
-            out.time_outside += crate::car::cornering::STEP;
+            out.time_outside += crate::car::bike::STEP;
         }
         out.worst_outside = out.worst_outside.max(outside);
         let v = x[3].hypot(x[4]);

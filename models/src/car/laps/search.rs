@@ -29,8 +29,7 @@ pub fn hairpin_score(outcome: &LapOutcome) -> f64 {
 /// A hairpin run of `plan` (the thesis's 180° turn, [`crate::car::track::hairpin`]), from
 /// [`HAIRPIN_START_SPEED`].
 pub fn hairpin_run(tuning: &LapTuning, plan: &CornerPlan) -> Result<LapOutcome, LapError> {
-    let track = crate::car::track::hairpin(TRACK_WIDTH, RUN_OUT)
-        .map_err(|e| LapError::Run(e.to_string()))?;
+    let track = crate::car::track::hairpin(TRACK_WIDTH, RUN_OUT)?;
     let plan = Plan::new(&track, tuning, &[*plan])?;
     drive(
         &track,
@@ -87,7 +86,7 @@ fn nelder_mead(
     }
     let solver = NelderMead::new(simplex)
         .with_sd_tolerance(1e-3)
-        .map_err(|e| LapError::Run(e.to_string()))?;
+        .map_err(|e| LapError::Search(e.to_string()))?;
     let objective = Objective {
         score,
         evaluations: &evaluations,
@@ -95,7 +94,7 @@ fn nelder_mead(
     let result = Executor::new(objective, solver)
         .configure(|state| state.max_iters(iterations))
         .run()
-        .map_err(|e| LapError::Run(format!("Nelder-Mead: {e}")))?;
+        .map_err(|e| LapError::Search(e.to_string()))?;
     let state = result.state();
     let best = state.get_best_param().cloned().unwrap_or(x0);
     Ok((best, state.get_best_cost(), evaluations.get()))

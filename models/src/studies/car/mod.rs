@@ -30,7 +30,7 @@ use crate::car::campaign::drawn_placement;
 use crate::car::cornering;
 use crate::car::cruise::{Cruise, Limits};
 use crate::car::laps;
-use crate::car::obstacles::{placement, Placement};
+use crate::car::obstacles::{placement, Placement, RunError};
 
 /// The car's study.
 #[derive(Clone, Copy, Debug, Default)]
@@ -401,7 +401,15 @@ impl Study for CarStudy {
                     ));
                 }
                 let built = run::obstacle_scenario(s).map_err(|e| Setting::whole(e.to_string()))?;
-                built.check().map_err(|e| Setting::whole(e.to_string()))
+                // The model's own checks: the keys this scenario has, at their place.
+                built.check().map_err(|e| match e {
+                    RunError::Setting(b) => match b.key.as_str() {
+                        "start_speed" => Setting::new("start_speed", b.message),
+                        "other_speed" => Setting::new("other.speed", b.message),
+                        _ => Setting::whole(b.to_string()),
+                    },
+                    other => Setting::whole(other.to_string()),
+                })
             }
             CarScenario::Laps { track, laps, .. } => {
                 if *track == TrackName::Hairpin && *laps != 1 {

@@ -5,14 +5,14 @@ use flop_runtime::Trajectory;
 use flop_studies::output::shortest;
 use flop_studies::{Output, Series, StudyError};
 
-use crate::car::cornering::{M, N};
+use crate::car::bike::{M, N};
 use crate::car::laps::{self, LapOutcome, Manoeuvre};
-use crate::car::obstacles::Scenario;
+use crate::car::obstacles::ObstacleScenario;
 use crate::car::track::Track;
 
 /// The two lines of our lane and the far edge of the oncoming lane, along the stretch
 /// the car drove.
-pub(super) fn road_lines(s: &Scenario, traj: &Trajectory<N, M>) -> Vec<Series<'static>> {
+pub(super) fn road_lines(s: &ObstacleScenario, traj: &Trajectory<N, M>) -> Vec<Series<'static>> {
     let road = &s.road;
     let (lo, hi) = traj
         .x

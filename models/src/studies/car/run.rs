@@ -8,17 +8,20 @@ use flop_studies::{Outcome, Output, Series, StudyError};
 use super::plots::{road_lines, stage_lap_plots, stage_trajectory_plots};
 use super::{CarScenario, Sight, Steering, TrackName};
 use crate::car::bike::Bike;
+use crate::car::bike::{run_flop, straight, M, N};
 use crate::car::comparison;
-use crate::car::cornering::{self, plant_for, run_flop, settled, straight, Strategy, M, N};
+use crate::car::cornering::{self, plant_for, settled, Strategy};
 use crate::car::cruise::{self, Cruise};
 use crate::car::laps::{self, drive, LapOutcome, LAP_TUNING, TRACK_WIDTH};
-use crate::car::obstacles::{run as run_seen, run_estimated, Outcome as Passage, Scenario};
+use crate::car::obstacles::{
+    run as run_seen, run_estimated, ObstacleOutcome as Passage, ObstacleScenario,
+};
 use crate::car::track::{hairpin, monza, Track};
 use crate::say;
 
 /// The obstacle scenario a car scenario describes: the built-in one of its kind with
 /// the other vehicle, our start speed and the horizon set.
-pub(super) fn obstacle_scenario(s: &CarScenario) -> Result<Scenario, StudyError> {
+pub(super) fn obstacle_scenario(s: &CarScenario) -> Result<ObstacleScenario, StudyError> {
     let CarScenario::Obstacle {
         obstacle,
         start_speed,
@@ -60,7 +63,7 @@ fn corner_run(
 /// sensors.
 type ObstacleRun = (Passage, Option<((f64, f64), Vec<(f64, f64)>)>);
 
-fn obstacle_run(s: &CarScenario) -> Result<(Scenario, ObstacleRun), StudyError> {
+fn obstacle_run(s: &CarScenario) -> Result<(ObstacleScenario, ObstacleRun), StudyError> {
     let built = obstacle_scenario(s)?;
     let (sight, seed) = match s {
         CarScenario::Obstacle { sight, seed, .. } => (sight, seed),

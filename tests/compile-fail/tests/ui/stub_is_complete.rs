@@ -13,10 +13,36 @@ plant! {
     }
 }
 
+// The named indices too, the actuator's among them; and where a name is a state twice
+// (declared, and again as an actuator), its field is there once.
+plant! {
+    Cart {
+        state { x, thrust }
+        input { thrust: actuator(k = 5.0) }
+        dynamics { der(x) = thrust; der(thrust) = -x; }
+        cost { Q = diag(1.0, 1.0, 1.0); R = diag(1.0); dtau = 0.1; }
+    }
+}
+
+const INDICES: [usize; 5] = [
+    Motor::STATE.w,
+    Motor::STATE.u,
+    Motor::INPUT.u_cmd,
+    Cart::STATE.thrust,
+    Cart::INPUT.thrust_cmd,
+];
+
 fn main() {
     let plant = Motor::new(MotorParams::default());
     let cost = Motor::default_cost();
     let f = plant.dynamics(&SVector::from([0.0, 0.0]), &SVector::from([1.0]));
     let names = <Motor as PlantParams>::PARAM_NAMES;
-    let _ = (cost, f, names, <Motor as Plant<2, 1>>::ANGLE_STATES);
+    let _ = (
+        cost,
+        f,
+        names,
+        <Motor as Plant<2, 1>>::ANGLE_STATES,
+        INDICES,
+    );
+    let _ = (Cart::STATE, Cart::INPUT, <Cart as Plant<3, 1>>::STATE_NAMES);
 }
