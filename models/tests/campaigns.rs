@@ -1,10 +1,11 @@
 //! The slow tier: the thesis's campaigns on seeds their constants were not chosen on,
 //! each held to a requirement: the 95 % Wilson lower bound of its success rate above a
 //! stated floor (a floor a better controller only clears more easily), or FLOP's rate
-//! above its baseline's. Run in release by `.ci/run`:
+//! above its baseline's. Run by `.ci/run`, in the suite's optimised profile (5 min on 2
+//! cores; 4 min with `--release`):
 //!
 //! ```sh
-//! cargo test --release -p models --features slow --test campaigns
+//! cargo test -p models --features slow --test campaigns
 //! ```
 //!
 //! The floors sit a few points under the held-out lower bounds measured when they were
