@@ -109,6 +109,10 @@ plant! {
     }
 }
 
+/// The cart-pole's states by name (the point mass's and the rod's alike), for
+/// `x[S.theta]` rather than `x[1]`.
+pub(crate) const S: CartPoleStates = CartPole::STATE;
+
 /// FLOP's actuator time constant τ of the thesis's cases 1-4, in seconds.
 pub const FLOP_LAG: f64 = 0.1;
 /// The energy method's actuator time constant (thesis §2.8.2), in seconds.
@@ -290,13 +294,13 @@ impl EnergySwingUp {
         let p = &self.model;
         match self.pendulum {
             Pendulum::PointMass => {
-                let e =
-                    0.5 * p.m_pole * p.l * p.l * x[3] * x[3] + p.m_pole * p.g * p.l * x[1].cos();
+                let e = 0.5 * p.m_pole * p.l * p.l * x[S.omega] * x[S.omega]
+                    + p.m_pole * p.g * p.l * x[S.theta].cos();
                 e - p.m_pole * p.g * p.l
             }
             Pendulum::Rod => {
                 let (j, d) = (self.pendulum.inertia(p.m_pole, p.l), self.pendulum.com(p.l));
-                0.5 * j * x[3] * x[3] + p.m_pole * p.g * d * (x[1].cos() - 1.0)
+                0.5 * j * x[S.omega] * x[S.omega] + p.m_pole * p.g * d * (x[S.theta].cos() - 1.0)
             }
         }
     }
@@ -310,10 +314,10 @@ impl Controller<4, 1> for EnergySwingUp {
             return Err(FlopError::NonFiniteState { index, value });
         }
         let y = plant_near_target::<CartPole, 4, 1>(x, &SVector::zeros());
-        if y[1].abs() < self.switch_angle {
+        if y[S.theta].abs() < self.switch_angle {
             return self.catch.control(t, &y);
         }
-        let direction = (y[3] * y[1].cos()).signum();
+        let direction = (y[S.omega] * y[S.theta].cos()).signum();
         let u = self.gain * self.energy_error(&y) * direction;
         Ok(SVector::from(
             [u.clamp(-self.force_limit, self.force_limit)],
@@ -456,7 +460,7 @@ impl Run {
             }
             Case::Impulse => Self {
                 disturbances: vec![Disturbance {
-                    state: 3,
+                    state: S.omega,
                     kind: DisturbanceKind::Impulse {
                         time: IMPULSE_TIME,
                         magnitude: IMPULSE_RATE,
@@ -580,7 +584,7 @@ pub struct Figures {
 }
 
 fn in_band(x: &SVector<f64, 4>) -> bool {
-    wrap_angle(x[1]).abs() < UPRIGHT_ANGLE && x[3].abs() < UPRIGHT_RATE
+    wrap_angle(x[S.theta]).abs() < UPRIGHT_ANGLE && x[S.omega].abs() < UPRIGHT_RATE
 }
 
 /// The figures of a trajectory of the point-mass plant `truth` ([`figures_of`]).
@@ -608,7 +612,7 @@ pub fn figures_of(
     }
     let time_to_upright = (0..n).find(|&k| streak[k] >= hold).map(|k| traj.t[k]);
     let up_at_end = n >= hold && streak[n - hold] >= hold;
-    let max_travel = traj.x.iter().map(|x| x[0].abs()).fold(0.0, f64::max);
+    let max_travel = traj.x.iter().map(|x| x[S.x].abs()).fold(0.0, f64::max);
     let max_accel_g = traj
         .x
         .iter()
@@ -704,7 +708,7 @@ pub fn phase_figures(
     let split = traj
         .x
         .iter()
-        .position(|x| wrap_angle(x[1]).abs() < CATCH_ANGLE)
+        .position(|x| wrap_angle(x[S.theta]).abs() < CATCH_ANGLE)
         .unwrap_or(traj.x.len());
     let peaks = |range: std::ops::Range<usize>| {
         range.fold((0.0f64, 0.0f64), |(travel, accel), k| {

@@ -15,7 +15,11 @@ use flop_runtime::{SVector, Trajectory};
 use models::car::bike::Bike;
 use models::car::cornering::{self, Settled, Strategy, N};
 use models::car::cruise::{self, Limits};
+use models::car::plants::Cruise;
 use models::plot::{line_chart, path_chart, Series};
+
+/// The bike's states by name.
+const BIKE: models::car::bike::BikeStates = Bike::STATE;
 
 /// The car study's command line.
 #[derive(Parser)]
@@ -97,7 +101,7 @@ fn cruise_study(dir: &Path) -> Result<(), String> {
     }
     let speed: Vec<Series> = runs
         .iter()
-        .map(|(n, t)| over_time(n, t, |x, _| x[0]))
+        .map(|(n, t)| over_time(n, t, |x, _| x[Cruise::STATE.u]))
         .collect();
     chart(
         dir,
@@ -160,7 +164,11 @@ fn corner_study(dir: &Path) -> Result<(), String> {
         "70 m corner: the path",
         &[Series {
             label: "FLOP",
-            points: traj.x.iter().map(|x| (x[0], x[1])).collect(),
+            points: traj
+                .x
+                .iter()
+                .map(|x| (x[BIKE.x_pos], x[BIKE.y_pos]))
+                .collect(),
         }],
     )?;
     say!("wrote {}", path.display());
@@ -183,7 +191,7 @@ fn corner_study(dir: &Path) -> Result<(), String> {
         "δ [deg] ×10, C [N m] / 10",
         &[
             over_time("steering δ [deg] × 10", &traj, |x, _| {
-                x[8].to_degrees() * 10.0
+                x[BIKE.steer].to_degrees() * 10.0
             }),
             over_time("rear torque / 10", &traj, |_, u| u[1] / 10.0),
             over_time("front torque / 10", &traj, |_, u| u[2] / 10.0),
@@ -350,7 +358,7 @@ fn strategy_study(dir: &Path) -> Result<(), String> {
                 .x
                 .iter()
                 .take_while(|x| cornering::ring_offset(x, centre, 0.0) < 2.0 * radius)
-                .map(|x| (x[0], x[1]))
+                .map(|x| (x[BIKE.x_pos], x[BIKE.y_pos]))
                 .collect(),
         });
     }

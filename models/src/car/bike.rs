@@ -10,7 +10,7 @@
 //! the controller ([`flop`], [`run_flop`]). The scenarios are in [`super::cornering`],
 //! [`super::obstacles`] and [`super::laps`].
 
-pub use super::plants::{Bike, BikeParams};
+pub use super::plants::{Bike, BikeParams, BikeStates};
 
 use flop_runtime::{
     simulate, CostSpec, FlopController, FlopError, InputLinearisation, SVector, SimConfig,
@@ -19,6 +19,9 @@ use flop_runtime::{
 
 use super::plants::car_model;
 use super::{straight_spin, MagicFormula};
+
+/// The bike's states by name, for `x[S.psi]` rather than `x[2]`.
+pub(crate) const S: BikeStates = Bike::STATE;
 
 /// The tyre forces of the bike at one state, in newtons: what the plots show and
 /// `tests/tests/car.rs` checks against the plant's rates.
@@ -66,7 +69,7 @@ impl Bike {
     /// tyre models are the plant's own helpers ([`car_model`]).
     pub fn tyre_forces(&self, x: &SVector<f64, 9>, c_r: f64, c_f: f64) -> TyreForces {
         let p = &self.params;
-        let (u, v, w, w_r, w_f, steer) = (x[3], x[4], x[5], x[6], x[7], x[8]);
+        let (u, v, w, w_r, w_f, steer) = (x[S.u], x[S.v], x[S.w], x[S.w_r], x[S.w_f], x[S.steer]);
         let (sn, cs) = steer.sin_cos();
         let lateral_f = v + p.l_f * w;
         let u_f = u * cs + lateral_f * sn;
@@ -138,9 +141,9 @@ pub fn straight(plant: &Bike, speed: f64) -> Result<SVector<f64, N>, FlopError> 
     )
     .ok_or(FlopError::NonFiniteTarget)?;
     let mut x = SVector::zeros();
-    x[3] = speed;
-    x[6] = spin;
-    x[7] = spin;
+    x[S.u] = speed;
+    x[S.w_r] = spin;
+    x[S.w_f] = spin;
     Ok(x)
 }
 

@@ -31,6 +31,7 @@ use super::bike::{config, flop, straight, Bike, M, N};
 use super::cornering::{
     grip_speed, plant_for, settled, steady_speed_limit, steady_turn, Settled, HORIZON,
 };
+use crate::car::bike::S;
 
 /// The speed target, a multiple of the grip speed √(D_y g R).
 pub const TARGET_OVER_GRIP: f64 = 1.2;
@@ -141,7 +142,7 @@ fn figures(traj: &Trajectory<N, M>, radius: f64, start: f64, gravity: f64) -> Ru
         .iter()
         .zip(&traj.x)
         .find(|(_, x)| {
-            let v = x[3].hypot(x[4]);
+            let v = x[S.u].hypot(x[S.v]);
             if rising {
                 v >= mark
             } else {

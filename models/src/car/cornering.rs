@@ -14,6 +14,7 @@ pub use super::bike::{
     config, flop, run_flop, straight, BRAKE_LIMIT, CONTROL_PERIOD, DRIVE_LIMIT, M, N, STEER_LIMIT,
     STEP,
 };
+use crate::car::bike::S;
 
 /// Steady cornering: the state and input that hold a circle of `radius` (m, > 0 turns
 /// left) at `speed` (m/s), with equal torques on both axles (the thesis's four-wheel
@@ -30,20 +31,20 @@ pub fn steady_turn(
 ) -> Option<(SVector<f64, N>, SVector<f64, M>)> {
     let p = &plant.params;
     let mut x = straight(plant, speed).ok()?;
-    x[5] = speed / radius;
-    x[8] = (p.wheelbase / radius).atan();
+    x[S.w] = speed / radius;
+    x[S.steer] = (p.wheelbase / radius).atan();
     let drag = 0.5 * p.rho * p.area * p.cd * speed * speed * p.r_w;
     let mut torque = 0.5 * drag;
     let rows = [3, 4, 5, 6, 7];
     let unknowns = [3, 4, 8, 6, 7];
     for _ in 0..100 {
-        let u = SVector::from([x[8], torque, torque]);
+        let u = SVector::from([x[S.steer], torque, torque]);
         let f = plant.dynamics(&x, &u);
         let mut residual = SVector::<f64, 6>::zeros();
         for (i, &r) in rows.iter().enumerate() {
             residual[i] = f[r];
         }
-        residual[5] = (x[3].hypot(x[4]) - speed) * 10.0;
+        residual[5] = (x[S.u].hypot(x[S.v]) - speed) * 10.0;
         let jx = plant.drift_jacobian(&x) + plant.input_jacobian(&x, &u);
         let h = plant.input_matrix(&x);
         let mut jac = SMatrix::<f64, 6, 6>::zeros();
@@ -54,9 +55,9 @@ pub fn steady_turn(
             }
             jac[(i, 5)] = h[(r, 1)] + h[(r, 2)];
         }
-        let v = x[3].hypot(x[4]);
-        jac[(5, 0)] = 10.0 * x[3] / v;
-        jac[(5, 1)] = 10.0 * x[4] / v;
+        let v = x[S.u].hypot(x[S.v]);
+        jac[(5, 0)] = 10.0 * x[S.u] / v;
+        jac[(5, 1)] = 10.0 * x[S.v] / v;
         if residual.amax() < 1e-10 {
             return Some((x, u));
         }
@@ -85,16 +86,16 @@ pub const SETTLED_WINDOW: f64 = 10.0;
 
 /// |V| = √(u² + v²) of a state.
 pub fn speed(x: &SVector<f64, N>) -> f64 {
-    x[3].hypot(x[4])
+    x[S.u].hypot(x[S.v])
 }
 
 /// The turning radius t_r = V/ψ̇ of eq 113, signed (> 0 turning left), infinite when
 /// driving straight (|ψ̇| below 1e-9 rad/s).
 pub fn turning_radius(x: &SVector<f64, N>) -> f64 {
-    if x[5].abs() < 1e-9 {
+    if x[S.w].abs() < 1e-9 {
         f64::INFINITY
     } else {
-        speed(x) / x[5]
+        speed(x) / x[S.w]
     }
 }
 
@@ -125,7 +126,7 @@ pub fn settled(traj: &Trajectory<N, M>, gravity: f64) -> Settled {
     let mean =
         |f: &dyn Fn(&SVector<f64, N>) -> f64| window.iter().map(|x| f(x)).sum::<f64>() / count;
     let v = mean(&speed);
-    let curvature = mean(&|x| x[5] / speed(x).max(1e-9));
+    let curvature = mean(&|x| x[S.w] / speed(x).max(1e-9));
     let radius = 1.0 / curvature;
     let radius_spread = window
         .iter()
@@ -135,7 +136,7 @@ pub fn settled(traj: &Trajectory<N, M>, gravity: f64) -> Settled {
         speed: v,
         radius,
         radius_spread,
-        lateral_g: mean(&|x| speed(x) * x[5]) / gravity,
+        lateral_g: mean(&|x| speed(x) * x[S.w]) / gravity,
     }
 }
 
@@ -178,7 +179,7 @@ pub fn grip_speed(plant: &Bike, radius: f64) -> f64 {
 pub fn steady_speed_limit(plant: &Bike, radius: f64) -> f64 {
     let holdable = |speed: f64| {
         steady_turn(plant, radius, speed).is_some_and(|(x, u)| {
-            x[8].abs() <= STEER_LIMIT && (BRAKE_LIMIT..=DRIVE_LIMIT).contains(&u[1])
+            x[S.steer].abs() <= STEER_LIMIT && (BRAKE_LIMIT..=DRIVE_LIMIT).contains(&u[1])
         })
     };
     let (mut lo, mut hi) = (1.0, 1.5 * grip_speed(plant, radius));
@@ -282,7 +283,7 @@ pub fn best_lqr(radius: f64) -> Option<(f64, Settled)> {
 
 /// Distance from a state's position to a ring of `radius` about `centre`: ρ − radius.
 pub fn ring_offset(x: &SVector<f64, N>, centre: (f64, f64), radius: f64) -> f64 {
-    (x[0] - centre.0).hypot(x[1] - centre.1) - radius
+    (x[S.x_pos] - centre.0).hypot(x[S.y_pos] - centre.1) - radius
 }
 
 /// The largest and the root-mean-square |ρ − radius| over the settled window of a run.

@@ -6,7 +6,10 @@
 //! The normal loads follow eq 106, closed algebraically (see [`Cruise`]); the data are
 //! those of [`super`].
 
-pub use super::plants::{Cruise, CruiseParams};
+pub use super::plants::{Cruise, CruiseParams, CruiseStates};
+
+/// The cruise plant's states by name, for `x[S.u]` rather than `x[0]`.
+const S: CruiseStates = Cruise::STATE;
 
 use super::{straight_spin, MagicFormula};
 use flop_runtime::{
@@ -147,7 +150,7 @@ pub fn figures(plant: &Cruise, traj: &Trajectory<3, 2>) -> CruiseFigures {
         traj.t
             .iter()
             .zip(&traj.x)
-            .find(|(t, x)| **t >= from && hit(x[0]))
+            .find(|(t, x)| **t >= from && hit(x[S.u]))
             .map(|(t, _)| *t - from)
     };
     let torques = traj.u.iter().flat_map(|u| [u[0], u[1]]);
@@ -163,6 +166,6 @@ pub fn figures(plant: &Cruise, traj: &Trajectory<3, 2>) -> CruiseFigures {
         max_torque: torques.clone().fold(f64::NEG_INFINITY, f64::max),
         min_torque: torques.fold(f64::INFINITY, f64::min),
         max_acceleration,
-        final_speed: traj.x.last().map_or(f64::NAN, |x| x[0]),
+        final_speed: traj.x.last().map_or(f64::NAN, |x| x[S.u]),
     }
 }

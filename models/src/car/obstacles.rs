@@ -31,6 +31,7 @@ use super::traffic::{
     footprint_distance, Motion, Moving, Pose, RangeSensor, CORNER_RADAR_LEFT, CORNER_RADAR_RIGHT,
     RADAR, REAR_RADAR, UP,
 };
+use crate::car::bike::S;
 use crate::checks::{finite, non_negative, positive, within, BadSetting};
 
 /// The largest braking torque on the rear axle, in N m: the rear's share of the grip
@@ -400,20 +401,20 @@ impl ObstacleOutcome {
 /// The pose of our car in a state.
 pub fn pose(x: &SVector<f64, N>) -> Pose {
     Pose {
-        x: x[0],
-        y: x[1],
-        heading: x[2],
+        x: x[S.x_pos],
+        y: x[S.y_pos],
+        heading: x[S.psi],
     }
 }
 
 /// Our car's pose, velocity in the road frame and yaw rate in a state.
 pub fn moving(x: &SVector<f64, N>) -> Moving {
-    let (s, c) = x[2].sin_cos();
-    let (u, v) = (x[3], x[4]);
+    let (s, c) = x[S.psi].sin_cos();
+    let (u, v) = (x[S.u], x[S.v]);
     Moving {
         pose: pose(x),
         velocity: (c * u - s * v, s * u + c * v),
-        yaw_rate: x[5],
+        yaw_rate: x[S.w],
     }
 }
 
@@ -492,7 +493,7 @@ pub fn run(scenario: &ObstacleScenario) -> Result<ObstacleOutcome, RunError> {
     );
     let mut supervised = Supervised::new(controller, |t, x: &SVector<f64, N>, c| {
         let seen = view.see(t, &pose(x));
-        supervisor.apply(&pose(x), x[3].hypot(x[4]), seen, c)
+        supervisor.apply(&pose(x), x[S.u].hypot(x[S.v]), seen, c)
     });
     let trajectory = simulate(&plant, &mut supervised, x0, &cost, &SVector::zeros(), &sim)
         .map_err(|failure| RunError::from(failure.error))?;
@@ -557,9 +558,9 @@ pub fn run_estimated(scenario: &ObstacleScenario, seed: u64) -> Result<Estimated
         controller,
     } = setup(scenario)?;
     let mut start = x0;
-    start[0] += 1.0;
-    start[1] -= 1.0;
-    start[2] += 0.02;
+    start[S.x_pos] += 1.0;
+    start[S.y_pos] -= 1.0;
+    start[S.psi] += 0.02;
     let ekf = estimator(plant, start).map_err(SensingError::from)?;
     let mut sensors = CarSensors::new(seed)?;
     let mut supervisor = supervisor(scenario);
@@ -575,7 +576,7 @@ pub fn run_estimated(scenario: &ObstacleScenario, seed: u64) -> Result<Estimated
             pose: track.pose,
             speed: track.speed,
         });
-        supervisor.apply(&pose(x), x[3].hypot(x[4]), seen, c)
+        supervisor.apply(&pose(x), x[S.u].hypot(x[S.v]), seen, c)
     });
     let mut errors = Vec::new();
     let mut track_errors = Vec::new();
@@ -594,7 +595,7 @@ pub fn run_estimated(scenario: &ObstacleScenario, seed: u64) -> Result<Estimated
                 track_errors.push((t, centre, speed));
             }
             if t >= 1.0 {
-                errors.push((t, (e[0] - x[0]).hypot(e[1] - x[1])));
+                errors.push((t, (e[0] - x[S.x_pos]).hypot(e[1] - x[S.y_pos])));
             }
             Ok(())
         },
@@ -671,8 +672,8 @@ fn measure(
             back_at = Some(*t);
         }
         let rates = plant.dynamics(x, u);
-        peak_lateral = peak_lateral.max((rates[4] + x[3] * x[5]).abs());
-        min_speed = min_speed.min(x[3].hypot(x[4]));
+        peak_lateral = peak_lateral.max((rates[S.v] + x[S.u] * x[S.w]).abs());
+        min_speed = min_speed.min(x[S.u].hypot(x[S.v]));
     }
     let time_to_return = left_at.map(|left| back_at.map_or(f64::INFINITY, |back| back - left));
     ObstacleOutcome {

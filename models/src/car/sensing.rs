@@ -20,6 +20,7 @@ use flop_runtime::{SMatrix, SVector};
 
 use super::bike::Bike;
 use super::bike::{M, N};
+use crate::car::bike::S;
 
 /// GNSS (u-blox ZED-F9P with an RTK fix): 10 Hz.
 pub const GNSS_RATE: f64 = 10.0;
@@ -107,8 +108,8 @@ impl Measurement<N, 2> for Accelerometer {
         x: &SVector<f64, N>,
         rates: &Rates<N>,
     ) -> (SVector<f64, 2>, SMatrix<f64, 2, N>) {
-        let (u, v, r) = (x[3], x[4], x[5]);
-        let reading = SVector::from([rates.f[3] - v * r, rates.f[4] + u * r]);
+        let (u, v, r) = (x[S.u], x[S.v], x[S.w]);
+        let reading = SVector::from([rates.f[S.u] - v * r, rates.f[S.v] + u * r]);
         let mut jacobian = SMatrix::<f64, 2, N>::zeros();
         jacobian.set_row(0, &rates.jacobian.row(3));
         jacobian.set_row(1, &rates.jacobian.row(4));

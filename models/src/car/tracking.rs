@@ -45,6 +45,9 @@ plant! {
     }
 }
 
+/// The tracked car's states by name, for `x[S.vx]` rather than `x[2]`.
+const S: ConstantVelocityStates = ConstantVelocity::STATE;
+
 /// The acceleration the track allows the other vehicle, as the spectral density of a
 /// white-noise acceleration per axis (m²/s³): about 1 m/s² over a second, a car
 /// braking or accelerating moderately (assumed).
@@ -101,11 +104,11 @@ impl<const K: usize> OutlineReading<K> {
     /// of view or, if the hypothesis has left the field, its nearest point.
     fn at(&self, x: &SVector<f64, 4>) -> SVector<f64, K> {
         let pose = Pose {
-            x: x[0],
-            y: x[1],
+            x: x[S.x],
+            y: x[S.y],
             heading: self.heading,
         };
-        let v = (x[2], x[3]);
+        let v = (x[S.vx], x[S.vy]);
         let wide = RangeSensor {
             half_fov: 0.999 * std::f64::consts::PI,
             ..self.sensor
@@ -261,20 +264,20 @@ impl Track {
         let p = self.filter.covariance();
         let along = self
             .road
-            .pose_at(self.road.arc_length(x[0], x[1]), 0.0)
+            .pose_at(self.road.arc_length(x[S.x], x[S.y]), 0.0)
             .heading;
         let (s, c) = along.sin_cos();
-        let road = if c * x[2] + s * x[3] < 0.0 {
+        let road = if c * x[S.vx] + s * x[S.vy] < 0.0 {
             along + std::f64::consts::PI
         } else {
             along
         };
-        let speed = x[2].hypot(x[3]);
+        let speed = x[S.vx].hypot(x[S.vy]);
         let sigma = (p[(2, 2)] + p[(3, 3)]).sqrt();
         if !(speed > MOVING && speed > 3.0 * sigma) {
             return road;
         }
-        let moving = x[3].atan2(x[2]);
+        let moving = x[S.vy].atan2(x[S.vx]);
         if flop_runtime::angles::wrap_angle(moving - road).abs() < ROAD_MATCH {
             road
         } else {
@@ -294,12 +297,12 @@ impl Track {
         let worst_velocity = velocity.symmetric_eigenvalues().max().max(0.0);
         Tracked {
             pose: Pose {
-                x: x[0] + x[2] * dt,
-                y: x[1] + x[3] * dt,
+                x: x[S.x] + x[S.vx] * dt,
+                y: x[S.y] + x[S.vy] * dt,
                 heading: self.heading(),
             },
-            velocity: (x[2], x[3]),
-            speed: x[2].hypot(x[3]),
+            velocity: (x[S.vx], x[S.vy]),
+            speed: x[S.vx].hypot(x[S.vy]),
             sigma_position: worst.sqrt(),
             sigma_velocity: worst_velocity.sqrt(),
         }

@@ -16,6 +16,7 @@ use flop_runtime::angles::wrap_angle;
 use flop_runtime::{Controller, SVector};
 
 use super::mission::{Mission, MissionError, CRAFT, CURRENT_LIMIT, M, N, NOZZLE_LIMIT};
+use crate::catamaran::S;
 use crate::geometry::{footprint_distance, Footprint, Pose};
 
 /// The baseline's settings: the route's margin, the guidance and the loops' gains.
@@ -203,8 +204,8 @@ impl Controller<N, M> for LineOfSightPilot {
         }
         let dt = self.last.map_or(0.0, |last| (t - last).max(0.0));
         self.last = Some(t);
-        let (psi, u, v, r) = (x[2], x[3], x[4], x[5]);
-        let course = self.course(x[0], x[1]);
+        let (psi, u, v, r) = (x[S.psi], x[S.u], x[S.v], x[S.r]);
+        let course = self.course(x[S.x_pos], x[S.y_pos]);
         // The crab angle, from the velocity through the water; with a current the
         // course over ground differs again, which the cross-track term takes up.
         let crab = if u.hypot(v) > 1.0 { v.atan2(u) } else { 0.0 };

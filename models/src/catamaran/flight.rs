@@ -11,6 +11,7 @@ use super::mission::{
     config, environment, measure, plant, supervise, Mission, MissionError, MissionOutcome, N,
 };
 use super::plant::Catamaran;
+use crate::catamaran::S;
 
 /// Who steers the craft.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,7 +35,8 @@ pub fn run_with(mission: &Mission, pilot: &Pilot) -> Result<MissionOutcome, Miss
     let truth = environment(mission);
     let sim = config(mission.horizon);
     let mut x0 = SVector::<f64, N>::zeros();
-    (x0[0], x0[1], x0[2]) = (mission.start.0, mission.start.1, mission.start_heading);
+    (x0[S.x_pos], x0[S.y_pos], x0[S.psi]) =
+        (mission.start.0, mission.start.1, mission.start_heading);
     let cost = Catamaran::default_cost();
     let trajectory = match pilot {
         Pilot::Flop => {

@@ -11,6 +11,7 @@
 use flop_runtime::{FlopController, FlopError, SVector, SimConfig, SimError, Trajectory};
 
 use super::plant::Catamaran;
+use crate::catamaran::S;
 use crate::checks::{above, finite, magnitude_at_most, non_negative, positive, within, BadSetting};
 use crate::geometry::{footprint_distance, Footprint, Pose};
 
@@ -100,9 +101,9 @@ pub const CRAFT: Footprint = Footprint {
 /// The craft's pose in state `x`.
 pub fn craft_pose(x: &SVector<f64, N>) -> Pose {
     Pose {
-        x: x[0],
-        y: x[1],
-        heading: x[2],
+        x: x[S.x_pos],
+        y: x[S.y_pos],
+        heading: x[S.psi],
     }
 }
 
@@ -355,12 +356,12 @@ fn meeting_time(ship: &Ship, t: f64, x: &SVector<f64, N>) -> f64 {
         return 0.0;
     }
     let now = ship.pose(t);
-    let (dn, de) = (now.x - x[0], now.y - x[1]);
+    let (dn, de) = (now.x - x[S.x_pos], now.y - x[S.y_pos]);
     let (vn, ve) = (
         ship.speed * ship.heading.cos(),
         ship.speed * ship.heading.sin(),
     );
-    let craft = x[3].hypot(x[4]).max(1.0);
+    let craft = x[S.u].hypot(x[S.v]).max(1.0);
     // (|v_s|² − U²) τ² + 2 (d·v_s) τ + |d|² = 0; a < 0 when the craft is the faster.
     let a = vn * vn + ve * ve - craft * craft;
     let b = 2.0 * (dn * vn + de * ve);
@@ -393,7 +394,8 @@ pub(super) fn supervise(
         };
         let at = ship.pose(when);
         let (sx, sy) = (at.x, at.y);
-        let sigma = (mission.width_factor * ship.half_angle(when, x[0], x[1])).max(1e-3);
+        let sigma =
+            (mission.width_factor * ship.half_angle(when, x[S.x_pos], x[S.y_pos])).max(1e-3);
         let (along, across) = (ship.length / 2.0, ship.beam / 2.0);
         match mission.term {
             ShipTerm::Azimuth => {
@@ -444,7 +446,7 @@ pub(super) fn measure(mission: &Mission, trajectory: Trajectory<N, M>) -> Missio
     let mut arrival = None;
     let mut clearance = vec![f64::INFINITY; mission.ships.len()];
     for (t, x) in trajectory.t.iter().zip(&trajectory.x) {
-        let to_go = (x[0] - mission.target.0).hypot(x[1] - mission.target.1);
+        let to_go = (x[S.x_pos] - mission.target.0).hypot(x[S.y_pos] - mission.target.1);
         if arrival.is_none() && to_go <= mission.arrival_radius {
             arrival = Some(*t);
         }

@@ -14,4 +14,7 @@ pub mod flight;
 pub mod mission;
 pub mod plant;
 
-pub use plant::{Catamaran, CatamaranParams};
+pub use plant::{Catamaran, CatamaranParams, CatamaranStates};
+
+/// The craft's states by name, for `x[S.psi]` rather than `x[2]`.
+pub(crate) const S: CatamaranStates = Catamaran::STATE;

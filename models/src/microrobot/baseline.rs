@@ -20,6 +20,7 @@
 use flop_runtime::{Controller, FlopError, Reference, SVector};
 
 use super::{holding_force, MicroRobot, FORCE_LIMIT, M, N};
+use crate::microrobot::S;
 use crate::rigid_bodies::rigid_body;
 
 /// The PD law's gains.
@@ -88,7 +89,8 @@ impl<R: Reference<N>> Controller<N, M> for PdPilot<R> {
             return Err(FlopError::NonFiniteState { index, value });
         }
         let (target, rate) = self.reference.sample(t, x);
-        let (vx, vy, vz) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+        let (vx, vy, vz) =
+            rigid_body::to_world(x[S.q0], x[S.q1], x[S.q2], x[S.q3], x[S.u], x[S.v], x[S.w]);
         let velocity = [vx, vy, vz];
         let mut force = SVector::<f64, M>::zeros();
         for i in 0..3 {

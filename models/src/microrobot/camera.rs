@@ -13,6 +13,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use super::{axis, direction, pitch_yaw, quaternion, M, N};
+use crate::microrobot::S;
 use crate::rigid_bodies::rigid_body;
 
 /// The cameras' measurement noise.
@@ -98,7 +99,7 @@ impl<C> Camera<C> {
         let gauss =
             |rng: &mut ChaCha8Rng, sd: f64| Normal::new(0.0, sd).map_or(0.0, |n| n.sample(rng));
         let p = [0, 1, 2].map(|i| x[i] + gauss(&mut self.rng, self.noise.position));
-        let (pitch, yaw) = pitch_yaw(axis([x[3], x[4], x[5], x[6]]));
+        let (pitch, yaw) = pitch_yaw(axis([x[S.q0], x[S.q1], x[S.q2], x[S.q3]]));
         let pitch = pitch + gauss(&mut self.rng, self.noise.angle);
         let yaw = yaw + gauss(&mut self.rng, self.noise.angle);
         (p, direction(pitch, yaw))

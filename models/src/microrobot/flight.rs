@@ -12,6 +12,7 @@ use super::camera::{Camera, CameraNoise};
 use super::paths::{bezier, waypoint_target, PathShape, Pose, WAYPOINTS};
 use super::pilot::{Pilot, Tuning};
 use super::{axis, pitch_yaw, MicroRobot, CONTROL_PERIOD, FORCE_LIMIT, M, N};
+use crate::microrobot::S;
 
 /// The integrator's step (s), RK4: 0.4 of the robot's fastest time constant (SSND's
 /// roll rate's, 2.6 ms; its pitch rate's are 4-7 ms), where RK4 is accurate to well
@@ -140,7 +141,7 @@ fn run_controller<C: Controller<N, M, Error = FlopError>>(
 
 /// Pitch and yaw of the state `x` (rad).
 pub fn attitude(x: &SVector<f64, N>) -> (f64, f64) {
-    pitch_yaw(axis([x[3], x[4], x[5], x[6]]))
+    pitch_yaw(axis([x[S.q0], x[S.q1], x[S.q2], x[S.q3]]))
 }
 
 /// The difference of two angles, wrapped to (−π, π].

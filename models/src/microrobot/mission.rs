@@ -13,6 +13,7 @@ use super::paths::{bezier, waypoint_starts, waypoint_states, waypoints, PathShap
 use super::pilot::Tuning;
 use super::{Design, N};
 use crate::checks::{above, within};
+use crate::microrobot::S;
 
 /// Where the robot goes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -131,7 +132,7 @@ impl Mission {
             }
             None => waypoint_states(&self.start_pose())
                 .iter()
-                .map(|x| [x[0], x[1], x[2]])
+                .map(|x| [x[S.px], x[S.py], x[S.pz]])
                 .collect(),
         }
     }
@@ -225,5 +226,5 @@ pub fn fly_mission_steered(
 
 /// The state's position, for plots.
 pub fn position(x: &SVector<f64, N>) -> [f64; 3] {
-    [x[0], x[1], x[2]]
+    [x[S.px], x[S.py], x[S.pz]]
 }

@@ -18,7 +18,10 @@ pub mod mission;
 pub mod paths;
 pub mod pilot;
 
-pub use crate::rigid_bodies::{MicroRobot, MicroRobotParams};
+pub use crate::rigid_bodies::{MicroRobot, MicroRobotParams, MicroRobotStates};
+
+/// The robot's states by name, for `x[S.pz]` rather than `x[2]`.
+pub(crate) const S: MicroRobotStates = MicroRobot::STATE;
 
 /// States: position (3), quaternion (4), body velocities (3), body rates (3).
 pub const N: usize = 13;

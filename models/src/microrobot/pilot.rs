@@ -10,6 +10,7 @@ use flop_runtime::{
 };
 
 use super::{axis, pitch_yaw, quaternion, MicroRobot, FORCE_LIMIT, M, N};
+use crate::microrobot::S;
 
 /// FLOP's weights for the micro-robot.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -144,12 +145,12 @@ impl<R: Reference<N>> Controller<N, M> for Pilot<R> {
         if let (true, Some(direction)) = (self.along_path, self.held) {
             let (pitch, yaw) = pitch_yaw(direction);
             let q = quaternion(0.0, pitch, yaw);
-            target.fixed_rows_mut::<4>(3).copy_from_slice(&q);
+            target.fixed_rows_mut::<4>(S.q0).copy_from_slice(&q);
         }
         // The attitude's target rate is not the plant's to follow through Q (its weight
         // is 0): the direction penalty carries the attitude.
-        rate.fixed_rows_mut::<4>(3).fill(0.0);
-        let d = axis([target[3], target[4], target[5], target[6]]);
+        rate.fixed_rows_mut::<4>(S.q0).fill(0.0);
+        let d = axis([target[S.q0], target[S.q1], target[S.q2], target[S.q3]]);
         self.flop
             .update_params(|p| (p.dxt, p.dyt, p.dzt) = (d[0], d[1], d[2]))?;
         self.flop.set_reference(target, rate)?;

@@ -14,6 +14,7 @@ use flop_runtime::SVector;
 
 use super::ignition::{drag_area, gravity};
 use super::N;
+use super::{world_velocity, S};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
 /// The estimate's time constant (s).
@@ -52,7 +53,7 @@ impl DragRatio {
             self.last = None;
             return;
         }
-        let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+        let (vn, ve, vd) = world_velocity(x);
         let v = [vn, ve, vd];
         let last = self.last.replace((t, v));
         let Some((t0, v0)) = last else {
@@ -62,12 +63,12 @@ impl DragRatio {
         if !(dt > 0.0) {
             return;
         }
-        let altitude = -x[2];
+        let altitude = -x[S.down];
         let (rho, _) = rigid_body::atmosphere(altitude);
         let g = gravity(p, altitude);
         let air = [vn - p.wind_n, ve - p.wind_e, vd];
         let speed = (air[0] * air[0] + air[1] * air[1] + air[2] * air[2]).sqrt();
-        let mass = p.m_dry + x[13].max(0.0);
+        let mass = p.m_dry + x[S.fuel].max(0.0);
         let modelled = 0.5 * rho * drag_area(p) * speed * speed / mass;
         if !(modelled > LEAST_DRAG) {
             return;
@@ -119,10 +120,10 @@ mod tests {
         (p.engines, p.fins) = (0.0, 1.0);
         let q = pitched(std::f64::consts::FRAC_PI_2);
         let mut x = SVector::<f64, N>::zeros();
-        x[2] = -altitude;
-        (x[3], x[4], x[5], x[6]) = (q[0], q[1], q[2], q[3]);
+        x[S.down] = -altitude;
+        (x[S.q0], x[S.q1], x[S.q2], x[S.q3]) = (q[0], q[1], q[2], q[3]);
         let (u, w, z) = rigid_body::to_body(q[0], q[1], q[2], q[3], v[0], v[1], v[2]);
-        (x[7], x[8], x[9], x[13]) = (u, w, z, 8000.0);
+        (x[S.u], x[S.v], x[S.w], x[S.fuel]) = (u, w, z, 8000.0);
         (p, x)
     }
 
@@ -205,7 +206,7 @@ mod tests {
         );
         // A state that is not finite moves nothing.
         let (p, mut x) = stage(12e3, [300.0, 0.0, 400.0]);
-        x[7] = f64::NAN;
+        x[S.u] = f64::NAN;
         ratio.update(20.0, &x, &p, true);
         ratio.update(20.05, &x, &p, true);
         assert_eq!(ratio.ratio, 1.0);

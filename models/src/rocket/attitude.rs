@@ -6,6 +6,7 @@ use flop_runtime::SVector;
 
 use super::landing::hamilton;
 use super::N;
+use super::S;
 use crate::rigid_bodies::rigid_body;
 
 /// The unit quaternion of the shortest rotation taking the unit vector `a` to `b`.
@@ -39,7 +40,7 @@ pub(super) fn shortest_arc(a: [f64; 3], b: [f64; 3]) -> [f64; 4] {
 /// The attitude with the nose along the unit vector `nose` (north, east, down), reached
 /// from the present attitude by the shortest rotation, so that the roll is kept.
 pub(super) fn pointing(x: &SVector<f64, N>, nose: [f64; 3]) -> [f64; 4] {
-    let q = [x[3], x[4], x[5], x[6]];
+    let q = [x[S.q0], x[S.q1], x[S.q2], x[S.q3]];
     let (bx, by, bz) = rigid_body::to_world(q[0], q[1], q[2], q[3], 1.0, 0.0, 0.0);
     hamilton(shortest_arc([bx, by, bz], nose), q)
 }

@@ -20,6 +20,7 @@ use super::guidance::guided_attitude;
 use super::landing::{
     base_altitude, LandingError, LandingTuning, COLD_GAS_TORQUE, GIMBAL_LIMIT, MIN_THROTTLE,
 };
+use super::S;
 use super::{M, N};
 use crate::rigid_bodies::{rigid_body, Rocket};
 
@@ -111,10 +112,11 @@ impl Controller<N, M> for HoverslamPilot {
             return Err(FlopError::NonFiniteState { index, value }.into());
         }
         let p = &self.model.params;
-        let q = [x[3], x[4], x[5], x[6]];
-        let (_, _, down_speed) = rigid_body::to_world(q[0], q[1], q[2], q[3], x[7], x[8], x[9]);
+        let q = [x[S.q0], x[S.q1], x[S.q2], x[S.q3]];
+        let (_, _, down_speed) =
+            rigid_body::to_world(q[0], q[1], q[2], q[3], x[S.u], x[S.v], x[S.w]);
         let height = base_altitude(&self.model, x).max(0.0);
-        let mass = p.m_dry + x[13];
+        let mass = p.m_dry + x[S.fuel];
         // The profile's speed here, and the deceleration that brings the stage onto it.
         let set = &self.settings;
         let profile = (set.touchdown_speed.powi(2) + 2.0 * set.deceleration * height).sqrt();
@@ -132,17 +134,17 @@ impl Controller<N, M> for HoverslamPilot {
             self.settings.attitude_frequency,
             self.settings.attitude_damping,
         );
-        let x_cg = rigid_body::centre_of_gravity(p.m_dry, p.x_dry, x[13], p.x_fuel);
+        let x_cg = rigid_body::centre_of_gravity(p.m_dry, p.x_dry, x[S.fuel], p.x_fuel);
         let i_t =
-            p.i_dry_t + p.m_dry * (p.x_dry - x_cg).powi(2) + x[13] * (p.x_fuel - x_cg).powi(2);
-        let i_x = p.i_dry_x + 0.5 * x[13] * (0.5 * p.diameter).powi(2);
-        let rates = [x[10], x[11], x[12]];
+            p.i_dry_t + p.m_dry * (p.x_dry - x_cg).powi(2) + x[S.fuel] * (p.x_fuel - x_cg).powi(2);
+        let i_x = p.i_dry_x + 0.5 * x[S.fuel] * (0.5 * p.diameter).powi(2);
+        let rates = [x[S.p], x[S.q], x[S.r]];
         let wanted =
             |k: usize, inertia: f64| -inertia * (w * w * angle[k] + 2.0 * z * w * rates[k]);
         // The gimbal turns the thrust T at the arm a = x_e − x_cg: M_y = −a T sin δ_p,
         // M_z = a T sin δ_y (T the thrust at the throttle; sea level).
         let arm = p.x_engine - x_cg;
-        let thrust = p.engines * x[14].max(MIN_THROTTLE) * p.thrust_sl;
+        let thrust = p.engines * x[S.throttle].max(MIN_THROTTLE) * p.thrust_sl;
         let lever = arm * thrust;
         let gimbal_p = (-wanted(1, i_t) / lever).clamp(-1.0, 1.0).asin();
         let gimbal_y = (wanted(2, i_t) / lever).clamp(-1.0, 1.0).asin();

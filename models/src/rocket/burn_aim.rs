@@ -17,6 +17,7 @@ use super::guidance::guided_attitude;
 use super::landing::LandingTuning;
 use super::predictor::burn_rest_point;
 use super::N;
+use super::S;
 use crate::rigid_bodies::{Rocket, RocketParams};
 
 /// How fast the aim point moves against the predicted miss (1/s): a twentieth of the
@@ -75,7 +76,9 @@ impl BurnAim {
             };
         }
         let wanted = guided_attitude(plant, tuning, x, self.aim);
-        let (t0, from) = *self.lit.get_or_insert((t, [x[3], x[4], x[5], x[6]]));
+        let (t0, from) = *self
+            .lit
+            .get_or_insert((t, [x[S.q0], x[S.q1], x[S.q2], x[S.q3]]));
         let w = ((t - t0) / SLEW_TIME).clamp(0.0, 1.0);
         blend(from, wanted, w)
     }
@@ -135,7 +138,7 @@ mod aim_tests {
         let plant = landing::plant(&burn);
         let x = landing::start(&burn);
         let mut aim = BurnAim::default();
-        let up = [x[3], x[4], x[5], x[6]];
+        let up = [x[S.q0], x[S.q1], x[S.q2], x[S.q3]];
         // At the ignition the attitude asked for is the stage's own.
         let first = aim.attitude(0.0, &x, &plant, &burn.tuning, &plant.params);
         assert!(

@@ -7,6 +7,7 @@ use flop_runtime::SVector;
 use super::ignition::drag_area;
 use super::landing::{base_altitude, hamilton, GuidanceLaw, LandingTuning};
 use super::{pitched, N};
+use super::{world_velocity, S};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
 /// What the landing guidance's law reads of the stage.
@@ -132,17 +133,17 @@ pub fn guided_attitude(
     x: &SVector<f64, N>,
     aim: (f64, f64),
 ) -> [f64; 4] {
-    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, vd) = world_velocity(x);
     let g = plant.params.g0;
     let p = &plant.params;
-    let thrust = thrust_acceleration(p, p.engines, -x[2], x[13]);
+    let thrust = thrust_acceleration(p, p.engines, -x[S.down], x[S.fuel]);
     // The air's upward force per unit mass on the stage falling in line with it.
-    let (rho, _) = rigid_body::atmosphere(-x[2]);
+    let (rho, _) = rigid_body::atmosphere(-x[S.down]);
     let air = ((vn - p.wind_n).powi(2) + (ve - p.wind_e).powi(2) + vd * vd).sqrt();
-    let air_up = 0.5 * rho * drag_area(p) * air * vd / (p.m_dry + x[13].max(0.0));
+    let air_up = 0.5 * rho * drag_area(p) * air * vd / (p.m_dry + x[S.fuel].max(0.0));
     let state = BurnState {
         base: base_altitude(plant, x),
-        offset: (x[0] - aim.0, x[1] - aim.1),
+        offset: (x[S.north] - aim.0, x[S.east] - aim.1),
         drift: (vn, ve),
         fall: vd,
         thrust,

@@ -23,6 +23,7 @@ use flop_runtime::{
 
 use crate::checks::{above, finite, non_negative, positive, within, BadSetting};
 
+use super::S;
 use super::{pitched, M, N};
 use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
 
@@ -402,8 +403,8 @@ pub fn config(horizon: f64) -> SimConfig<M> {
 pub fn start(landing: &Landing) -> SVector<f64, N> {
     let q = pitched(std::f64::consts::FRAC_PI_2 - landing.tilt);
     let mut x = SVector::<f64, N>::zeros();
-    (x[0], x[1], x[2]) = (landing.offset.0, landing.offset.1, -landing.altitude);
-    (x[3], x[4], x[5], x[6]) = (q[0], q[1], q[2], q[3]);
+    (x[S.north], x[S.east], x[S.down]) = (landing.offset.0, landing.offset.1, -landing.altitude);
+    (x[S.q0], x[S.q1], x[S.q2], x[S.q3]) = (q[0], q[1], q[2], q[3]);
     let (u, v, w) = rigid_body::to_body(
         q[0],
         q[1],
@@ -413,10 +414,10 @@ pub fn start(landing: &Landing) -> SVector<f64, N> {
         landing.drift.1,
         landing.descent_speed,
     );
-    (x[7], x[8], x[9]) = (u, v, w);
-    x[13] = landing.fuel;
+    (x[S.u], x[S.v], x[S.w]) = (u, v, w);
+    x[S.fuel] = landing.fuel;
     // The engine lit at its lowest throttle, the gimbal centred.
-    x[14] = MIN_THROTTLE;
+    x[S.throttle] = MIN_THROTTLE;
     x
 }
 
@@ -427,9 +428,17 @@ pub fn base_altitude(plant: &Rocket, x: &SVector<f64, N>) -> f64 {
 
 /// The altitude of the engines' base in state `x` of a stage with parameters `p`.
 pub fn base_height(p: &RocketParams, x: &SVector<f64, N>) -> f64 {
-    let x_cg = rigid_body::centre_of_gravity(p.m_dry, p.x_dry, x[13], p.x_fuel);
-    let (_, _, down) = rigid_body::to_world(x[3], x[4], x[5], x[6], p.x_engine - x_cg, 0.0, 0.0);
-    -(x[2] + down)
+    let x_cg = rigid_body::centre_of_gravity(p.m_dry, p.x_dry, x[S.fuel], p.x_fuel);
+    let (_, _, down) = rigid_body::to_world(
+        x[S.q0],
+        x[S.q1],
+        x[S.q2],
+        x[S.q3],
+        p.x_engine - x_cg,
+        0.0,
+        0.0,
+    );
+    -(x[S.down] + down)
 }
 
 /// What a landing measured at touchdown: the first sample with the base at or below
@@ -509,9 +518,9 @@ impl Recorder<N, M> for UntilTouchdown<'_> {
 pub fn specific_force(plant: &Rocket, x: &SVector<f64, N>, u: &SVector<f64, M>) -> (f64, f64) {
     let g0 = plant.params.g0;
     let f = plant.dynamics(x, u);
-    let (p, q, r) = (x[10], x[11], x[12]);
-    let (vx, vy, vz) = (x[7], x[8], x[9]);
-    let (gx, gy, gz) = rigid_body::to_body(x[3], x[4], x[5], x[6], 0.0, 0.0, g0);
+    let (p, q, r) = (x[S.p], x[S.q], x[S.r]);
+    let (vx, vy, vz) = (x[S.u], x[S.v], x[S.w]);
+    let (gx, gy, gz) = rigid_body::to_body(x[S.q0], x[S.q1], x[S.q2], x[S.q3], 0.0, 0.0, g0);
     let sx = f[7] + q * vz - r * vy - gx;
     let sy = f[8] + r * vx - p * vz - gy;
     let sz = f[9] + p * vy - q * vx - gz;
@@ -534,17 +543,19 @@ pub(super) fn measure(
     let last = trajectory.x.last().copied().unwrap_or_default();
     let time = trajectory.t.last().copied().unwrap_or(0.0);
     let (vn, ve, vd) = rigid_body::to_world(
-        last[3], last[4], last[5], last[6], last[7], last[8], last[9],
+        last[S.q0], last[S.q1], last[S.q2], last[S.q3], last[S.u], last[S.v], last[S.w],
     );
-    let (_, _, up_axis) = rigid_body::to_world(last[3], last[4], last[5], last[6], 1.0, 0.0, 0.0);
+    let (_, _, up_axis) = rigid_body::to_world(
+        last[S.q0], last[S.q1], last[S.q2], last[S.q3], 1.0, 0.0, 0.0,
+    );
     Touchdown {
         time,
         vertical_speed: vd,
         horizontal_speed: vn.hypot(ve),
         tilt: (-up_axis).clamp(-1.0, 1.0).acos(),
-        rate: (last[10] * last[10] + last[11] * last[11] + last[12] * last[12]).sqrt(),
-        miss: last[0].hypot(last[1]),
-        fuel_used: landing.fuel - last[13],
+        rate: (last[S.p] * last[S.p] + last[S.q] * last[S.q] + last[S.r] * last[S.r]).sqrt(),
+        miss: last[S.north].hypot(last[S.east]),
+        fuel_used: landing.fuel - last[S.fuel],
         peak_axial: axial,
         peak_lateral: lateral,
         trajectory,

@@ -14,6 +14,7 @@
 use flop_runtime::{Plant, SVector};
 
 use super::attitude::{leaned, pointing, unit};
+use super::world_velocity;
 use super::{M, N};
 use crate::rigid_bodies::{rigid_body, Rocket};
 
@@ -34,7 +35,7 @@ pub(super) fn held_acceleration(
     e: (f64, f64),
     fin_limit: f64,
 ) -> Option<f64> {
-    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, vd) = world_velocity(x);
     let q = pointing(x, nose);
     let mut y = *x;
     (y[3], y[4], y[5], y[6]) = (q[0], q[1], q[2], q[3]);
@@ -81,7 +82,7 @@ pub(super) fn lean_for(
 ) -> f64 {
     let p = &model.params;
     let size = wanted.0.hypot(wanted.1);
-    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, vd) = world_velocity(x);
     let air = [vn - p.wind_n, ve - p.wind_e, vd];
     if !(size > 1e-9) || !((air[0] * air[0] + air[1] * air[1] + air[2] * air[2]).sqrt() >= 1.0) {
         return 0.0;
@@ -122,6 +123,7 @@ mod tests {
     use super::*;
     use crate::rocket::landing::{self, Landing, FIN_LIMIT};
     use crate::rocket::pitched;
+    use crate::rocket::S;
 
     /// The falling stage at 10 km, 362 m/s north and 418 m/s down, its nose against the
     /// air, 8 t aboard, and its model with the fins deployed and the engines off.
@@ -131,10 +133,10 @@ mod tests {
         let (vn, vd) = (362.0f64, 418.0f64);
         let q = pitched(std::f64::consts::PI - (vd / vn).atan());
         let mut x = SVector::<f64, N>::zeros();
-        x[2] = -10e3;
-        (x[3], x[4], x[5], x[6]) = (q[0], q[1], q[2], q[3]);
+        x[S.down] = -10e3;
+        (x[S.q0], x[S.q1], x[S.q2], x[S.q3]) = (q[0], q[1], q[2], q[3]);
         let (u, v, w) = rigid_body::to_body(q[0], q[1], q[2], q[3], vn, 0.0, vd);
-        (x[7], x[8], x[9], x[13]) = (u, v, w, 8000.0);
+        (x[S.u], x[S.v], x[S.w], x[S.fuel]) = (u, v, w, 8000.0);
         (plant, x)
     }
 

@@ -41,6 +41,7 @@ use super::steering::entry_velocity;
 pub use super::targets::Aiming;
 use super::targets::Targets;
 use super::{pitched, M, N};
+use super::{world_velocity, S};
 
 pub use super::ignition::IGNITION_CEILING;
 pub use super::measured::MissionResult;
@@ -288,14 +289,14 @@ impl Mission {
     pub fn start(&self) -> SVector<f64, N> {
         let q = pitched(self.pitch);
         let mut x = SVector::<f64, N>::zeros();
-        (x[0], x[2]) = (-self.downrange, -self.altitude);
-        (x[3], x[4], x[5], x[6]) = (q[0], q[1], q[2], q[3]);
+        (x[S.north], x[S.down]) = (-self.downrange, -self.altitude);
+        (x[S.q0], x[S.q1], x[S.q2], x[S.q3]) = (q[0], q[1], q[2], q[3]);
         let (s, c) = self.climb.sin_cos();
         let (u, v, w) =
             rigid_body::to_body(q[0], q[1], q[2], q[3], self.speed * c, 0.0, -self.speed * s);
-        (x[7], x[8], x[9]) = (u, v, w);
-        x[13] = self.fuel;
-        x[14] = MIN_THROTTLE;
+        (x[S.u], x[S.v], x[S.w]) = (u, v, w);
+        x[S.fuel] = self.fuel;
+        x[S.throttle] = MIN_THROTTLE;
         x
     }
 }
@@ -374,7 +375,7 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         phase(
             COAST,
             Switch::StateAbove {
-                state: 2,
+                state: S.down,
                 value: -mission.entry_altitude,
             },
         ),
@@ -424,7 +425,7 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
                 // Its direction is the steering's v_T's; the steering's own |v_T| is
                 // the re-entry speed, so near the burn's end v − v_T differs in the two
                 // (the velocity's weight, 1e-4, mainly holds the throttle at 1).
-                let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
+                let speed = (x[S.u] * x[S.u] + x[S.v] * x[S.v] + x[S.w] * x[S.w]).sqrt();
                 let v = match (aiming, entry) {
                     (Aiming::StopPoint, _) => entry_velocity(x, entry_speed, entry_angle),
                     (Aiming::Predicted, aim) => {
@@ -449,7 +450,7 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
                 // of it, and a penalty on it drove the throttle up to brake the drift
                 // through the tilted thrust, braking the fall with it: the stage then
                 // stopped above the pad on its 57 % floor and climbed away.
-                let (vn, ve, _) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+                let (vn, ve, _) = world_velocity(x);
                 (p.vt_n, p.vt_e) = (vn, ve);
             }
         })
@@ -469,7 +470,10 @@ pub fn fly(mission: &Mission) -> Result<MissionResult, LandingError> {
         // Every phase entered since the last stretch, those passed through included.
         for j in reached..=k {
             entered[j] = Some(t0);
-            entry_state[j] = Some((-x[2], (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt()));
+            entry_state[j] = Some((
+                -x[S.down],
+                (x[S.u] * x[S.u] + x[S.v] * x[S.v] + x[S.w] * x[S.w]).sqrt(),
+            ));
         }
         reached = k + 1;
         (truth.params.engines, truth.params.fins) = (PHASE_ENGINES[k], PHASE_FINS[k]);

@@ -28,13 +28,24 @@ mod predictor;
 mod steering;
 mod targets;
 
-pub use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
+pub use crate::rigid_bodies::{rigid_body, Rocket, RocketInputs, RocketParams, RocketStates};
+
+use flop_runtime::SVector;
+
+/// The stage's states by name, for `x[S.down]` rather than `x[2]`.
+pub(crate) const S: RocketStates = Rocket::STATE;
 
 /// States (14 declared and 3 actuator states).
 pub const N: usize = 17;
 /// Inputs: the throttle and the gimbal's two angles (commands), the cold-gas torques,
 /// the grid fins' pitch and yaw deflections.
 pub const M: usize = 8;
+
+/// The velocity of a state in the world frame (north, east, down; m/s): its body-frame
+/// velocity turned by its attitude.
+pub(crate) fn world_velocity(x: &SVector<f64, N>) -> (f64, f64, f64) {
+    rigid_body::to_world(x[S.q0], x[S.q1], x[S.q2], x[S.q3], x[S.u], x[S.v], x[S.w])
+}
 
 /// The unit quaternion (q0 the scalar part) of the attitude pitched `pitch` (rad) up from
 /// north, level in roll: at π/2 the nose points up, the attitude of a vertical landing.

@@ -7,6 +7,7 @@ use flop_runtime::SVector;
 use super::ignition::must_light;
 use super::landing;
 use super::N;
+use super::S;
 use crate::rigid_bodies::RocketParams;
 
 /// The phases' names, in order: [`FLIP`], [`COAST`], [`ENTRY_BURN`], [`DESCENT`],
@@ -33,8 +34,8 @@ pub const SETTLED_RATE: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 /// The flip is over: within [`FLIP_TOLERANCE`] of its attitude, the rates settled.
 pub(super) fn flipped(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
-    let aligned = x[3] * p.qt0 + x[4] * p.qt1 + x[5] * p.qt2 + x[6] * p.qt3;
-    let rate = (x[10] * x[10] + x[11] * x[11] + x[12] * x[12]).sqrt();
+    let aligned = x[S.q0] * p.qt0 + x[S.q1] * p.qt1 + x[S.q2] * p.qt2 + x[S.q3] * p.qt3;
+    let rate = (x[S.p] * x[S.p] + x[S.q] * x[S.q] + x[S.r] * x[S.r]).sqrt();
     1.0 - aligned * aligned <= (0.5 * FLIP_TOLERANCE).sin().powi(2) && rate <= SETTLED_RATE
 }
 
@@ -42,12 +43,12 @@ pub(super) fn flipped(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
 /// but cannot reach v_T itself: the thrust brakes the fall's speed along with the
 /// horizontal one, and only gravity adds to it.)
 pub(super) fn braked(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
-    let speed = (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
+    let speed = (x[S.u] * x[S.u] + x[S.v] * x[S.v] + x[S.w] * x[S.w]).sqrt();
     speed <= p.vt_n.hypot(p.vt_e).hypot(p.vt_d)
 }
 
 /// The engine must light ([`super::ignition`]'s condition, at the base's height).
 pub(super) fn ignition(_t: f64, x: &SVector<f64, N>, p: &RocketParams) -> bool {
-    let speed2 = x[7] * x[7] + x[8] * x[8] + x[9] * x[9];
-    must_light(p, landing::base_height(p, x), speed2, x[13])
+    let speed2 = x[S.u] * x[S.u] + x[S.v] * x[S.v] + x[S.w] * x[S.w];
+    must_light(p, landing::base_height(p, x), speed2, x[S.fuel])
 }

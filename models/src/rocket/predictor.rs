@@ -33,6 +33,7 @@ use super::ignition::{self, gravity};
 use super::landing::{base_height, LandingTuning, MIN_THROTTLE};
 use super::phases::PHASE_ENGINES;
 use super::N;
+use super::{world_velocity, S};
 use crate::rigid_bodies::{rigid_body, RocketParams};
 use flop_runtime::SVector;
 
@@ -122,7 +123,7 @@ fn step(p: &RocketParams, drag_area: f64, s: &Mass, dt: f64) -> Mass {
 /// The height of the engines' base over the pad with the stage upright at `s`.
 fn upright_base(p: &RocketParams, s: &Mass) -> f64 {
     let mut x = SVector::<f64, N>::zeros();
-    (x[2], x[3], x[5], x[13]) = (
+    (x[S.down], x[S.q0], x[S.q2], x[S.fuel]) = (
         s.r[2],
         std::f64::consts::FRAC_1_SQRT_2,
         std::f64::consts::FRAC_1_SQRT_2,
@@ -219,17 +220,17 @@ pub(super) fn rest_point(
     landing: &LandingTuning,
     x: &SVector<f64, N>,
 ) -> Option<[f64; 2]> {
-    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, vd) = world_velocity(x);
     let mut s = Mass {
-        r: [x[0], x[1], x[2]],
+        r: [x[S.north], x[S.east], x[S.down]],
         v: [vn, ve, vd],
-        fuel: x[13],
+        fuel: x[S.fuel],
     };
     let drag_area = ignition::drag_area(p);
     let mut t = 0.0;
     let bad = |s: &Mass| !s.r.iter().chain(&s.v).all(|c| c.is_finite()) || -s.r[2] < 0.0;
     // The turn into the flow: the nose from where it points now to against the air.
-    let (bx, by, bz) = rigid_body::to_world(x[3], x[4], x[5], x[6], 1.0, 0.0, 0.0);
+    let (bx, by, bz) = rigid_body::to_world(x[S.q0], x[S.q1], x[S.q2], x[S.q3], 1.0, 0.0, 0.0);
     let mut nose = [bx, by, bz];
     let pull = TURN_STEP / TURN_TIME;
     while t < TURN_LENGTH * TURN_TIME && !must_light(p, &s) {
@@ -284,11 +285,11 @@ pub(super) fn burn_rest_point(
     x: &SVector<f64, N>,
     aim: (f64, f64),
 ) -> Option<[f64; 2]> {
-    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, vd) = world_velocity(x);
     let s = Mass {
-        r: [x[0], x[1], x[2]],
+        r: [x[S.north], x[S.east], x[S.down]],
         v: [vn, ve, vd],
-        fuel: x[13],
+        fuel: x[S.fuel],
     };
     if !s
         .r
@@ -322,11 +323,11 @@ mod tests {
     fn falling(at: (f64, f64), altitude: f64, v: [f64; 3]) -> SVector<f64, N> {
         let q = pitched(std::f64::consts::FRAC_PI_2);
         let mut x = SVector::<f64, N>::zeros();
-        (x[0], x[1], x[2]) = (at.0, at.1, -altitude);
-        (x[3], x[4], x[5], x[6]) = (q[0], q[1], q[2], q[3]);
+        (x[S.north], x[S.east], x[S.down]) = (at.0, at.1, -altitude);
+        (x[S.q0], x[S.q1], x[S.q2], x[S.q3]) = (q[0], q[1], q[2], q[3]);
         let (u, w, z) = rigid_body::to_body(q[0], q[1], q[2], q[3], v[0], v[1], v[2]);
-        (x[7], x[8], x[9]) = (u, w, z);
-        x[13] = 5000.0;
+        (x[S.u], x[S.v], x[S.w]) = (u, w, z);
+        x[S.fuel] = 5000.0;
         x
     }
 
@@ -374,11 +375,11 @@ mod tests {
             let pilot = Pilot::Hoverslam(Hoverslam::default());
             let flown = run_with(&burn, &pilot).expect("flies").expect("lands");
             let last = flown.trajectory.x.last().expect("a run");
-            let off = (predicted[0] - last[0]).hypot(predicted[1] - last[1]);
+            let off = (predicted[0] - last[S.north]).hypot(predicted[1] - last[S.east]);
             assert!(
                 off < within,
                 "{wind:?}: {predicted:?} against {:?}",
-                (last[0], last[1])
+                (last[S.north], last[S.east])
             );
         }
     }
@@ -415,7 +416,7 @@ mod tests {
     fn a_prediction_that_cannot_end_is_refused() {
         let (p, landing) = model((0.0, 0.0));
         let mut x = falling((0.0, 0.0), 15e3, [0.0, 0.0, 300.0]);
-        x[0] = f64::NAN;
+        x[S.north] = f64::NAN;
         assert_eq!(rest_point(&p, &landing, &x), None);
         let fast = falling((0.0, 0.0), 15e3, [f64::INFINITY, 0.0, 300.0]);
         assert_eq!(rest_point(&p, &landing, &fast), None);
@@ -433,9 +434,9 @@ mod tests {
         let drag_area = ignition::drag_area(&p);
         let x = falling((-3e3, 0.0), 15e3, [150.0, 0.0, 300.0]);
         let mut s = Mass {
-            r: [x[0], x[1], x[2]],
+            r: [x[S.north], x[S.east], x[S.down]],
             v: [150.0, 0.0, 300.0],
-            fuel: x[13],
+            fuel: x[S.fuel],
         };
         let mut rests = Vec::new();
         for _ in 0..10 {

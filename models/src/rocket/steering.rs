@@ -9,6 +9,7 @@ use super::attitude::{leaned, pointing, unit};
 use super::landing::LandingTuning;
 use super::predictor::rest_point;
 use super::N;
+use super::{world_velocity, S};
 use crate::rigid_bodies::{rigid_body, RocketParams};
 
 /// The descent's guidance: the horizontal acceleration (north, east; m/s²) that steers
@@ -50,10 +51,11 @@ fn shift_per_drift(
     rest: [f64; 2],
     e: [f64; 2],
 ) -> Option<f64> {
-    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, vd) = world_velocity(x);
     let mut shifted = *x;
-    let (u, v, w) = rigid_body::to_body(x[3], x[4], x[5], x[6], vn + e[0], ve + e[1], vd);
-    (shifted[7], shifted[8], shifted[9]) = (u, v, w);
+    let (u, v, w) =
+        rigid_body::to_body(x[S.q0], x[S.q1], x[S.q2], x[S.q3], vn + e[0], ve + e[1], vd);
+    (shifted[S.u], shifted[S.v], shifted[S.w]) = (u, v, w);
     let moved = rest_point(p, landing, &shifted)?;
     let shift = (moved[0] - rest[0]) * e[0] + (moved[1] - rest[1]) * e[1];
     (shift > 1e-3).then_some(shift)
@@ -68,21 +70,21 @@ pub(super) fn against_the_air(
     towards: (f64, f64),
     lean: f64,
 ) -> [f64; 4] {
-    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, vd) = world_velocity(x);
     let air = [vn - p.wind_n, ve - p.wind_e, vd];
     if (air[0] * air[0] + air[1] * air[1] + air[2] * air[2]).sqrt() < 1.0 {
-        return [x[3], x[4], x[5], x[6]];
+        return [x[S.q0], x[S.q1], x[S.q2], x[S.q3]];
     }
     match unit(air.map(|v| -v)).and_then(|against| leaned(against, towards, lean)) {
         Some(nose) => pointing(x, nose),
-        None => [x[3], x[4], x[5], x[6]],
+        None => [x[S.q0], x[S.q1], x[S.q2], x[S.q3]],
     }
 }
 
 /// The entry burn's target velocity: `speed` at `angle` below the horizon, along the
 /// present velocity's heading (north if it has none).
 pub(super) fn entry_velocity(x: &SVector<f64, N>, speed: f64, angle: f64) -> [f64; 3] {
-    let (vn, ve, _) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, _) = world_velocity(x);
     let h = vn.hypot(ve);
     let (hn, he) = if h > 1e-6 {
         (vn / h, ve / h)
@@ -198,7 +200,7 @@ pub(super) fn aim_entry_burn(
     angle: f64,
     integral: f64,
 ) -> Option<EntryAim> {
-    let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+    let (vn, ve, vd) = world_velocity(x);
     let h = vn.hypot(ve);
     if h < 1.0 {
         return None;
@@ -244,10 +246,10 @@ mod tests {
         (p.engines, p.fins) = (0.0, 1.0);
         let q = pitched(std::f64::consts::PI);
         let mut x = SVector::<f64, N>::zeros();
-        (x[0], x[2]) = (-100e3, -40e3);
-        (x[3], x[4], x[5], x[6]) = (q[0], q[1], q[2], q[3]);
+        (x[S.north], x[S.down]) = (-100e3, -40e3);
+        (x[S.q0], x[S.q1], x[S.q2], x[S.q3]) = (q[0], q[1], q[2], q[3]);
         let (u, v, w) = rigid_body::to_body(q[0], q[1], q[2], q[3], 1500.0, 0.0, 600.0);
-        (x[7], x[8], x[9], x[13]) = (u, v, w, 20e3);
+        (x[S.u], x[S.v], x[S.w], x[S.fuel]) = (u, v, w, 20e3);
         (p, burn.tuning, x)
     }
 

@@ -17,7 +17,8 @@ use super::steering::{
     against_the_air, descent_guidance, entry_velocity, EntryAim, EntryCorrector,
 };
 use super::N;
-use crate::rigid_bodies::{rigid_body, Rocket, RocketParams};
+use super::{world_velocity, S};
+use crate::rigid_bodies::{Rocket, RocketParams};
 
 /// How the entry burn aims at the pad.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -112,7 +113,7 @@ impl Targets {
             1 => against_the_air(x, p, (1.0, 0.0), 0.0),
             // The thrust along the velocity still to be gained, v_T − v.
             2 => {
-                let (vn, ve, vd) = rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]);
+                let (vn, ve, vd) = world_velocity(x);
                 let target = match self.aiming {
                     Aiming::StopPoint => entry_velocity(x, speed, angle),
                     Aiming::Predicted => {
@@ -124,7 +125,7 @@ impl Targets {
                 };
                 match unit([target[0] - vn, target[1] - ve, target[2] - vd]) {
                     Some(nose) => pointing(x, nose),
-                    None => [x[3], x[4], x[5], x[6]],
+                    None => [x[S.q0], x[S.q1], x[S.q2], x[S.q3]],
                 }
             }
             // The nose against the air, leaned to steer the predicted rest point.

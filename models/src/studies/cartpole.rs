@@ -13,6 +13,7 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use super::timing;
+use crate::cartpole::S;
 use crate::cartpole::{
     self, CartPole, CartPoleParams, CartPoleRod, Case, Figures, Law, Pendulum, Run, CAMPAIGN_RANGES,
 };
@@ -295,7 +296,7 @@ pub fn run_of(s: &CartPoleScenario, law: Law) -> Run {
     }
     if s.impulse_rate != 0.0 {
         run.disturbances = vec![Disturbance {
-            state: 3,
+            state: S.omega,
             kind: DisturbanceKind::Impulse {
                 time: s.impulse_time,
                 magnitude: s.impulse_rate,
@@ -358,9 +359,9 @@ pub fn stage_plots(
     type Pick = fn(&SVector<f64, 4>, &SVector<f64, 1>) -> f64;
     let axes: [(&str, &str, Pick); 3] = [
         ("theta", "θ [deg], 0 upright", |x, _| {
-            cartpole::wrap_angle(x[1]).to_degrees()
+            cartpole::wrap_angle(x[S.theta]).to_degrees()
         }),
-        ("x", "cart position x [m]", |x, _| x[0]),
+        ("x", "cart position x [m]", |x, _| x[S.x]),
         ("u", "applied force u [N]", |_, u| u[0]),
     ];
     for (name, label, pick) in axes {

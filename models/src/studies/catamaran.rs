@@ -35,6 +35,7 @@ use crate::catamaran::mission::{
     Mission, MissionError, MissionOutcome as Flight, Ship, ShipTerm, M, N,
 };
 use crate::catamaran::Catamaran;
+use crate::catamaran::S;
 use crate::say;
 
 /// The catamaran's study.
@@ -283,7 +284,7 @@ pub fn stage_path(
             points: flight.trajectory.x[..n]
                 .iter()
                 .step_by(every)
-                .map(|x| (x[1], x[0]))
+                .map(|x| (x[S.y_pos], x[S.x_pos]))
                 .collect(),
         });
     }

@@ -31,6 +31,7 @@ use crate::rocket::landing::{
 };
 use crate::rocket::mission::{fly as fly_mission, Mission, PHASES};
 use crate::rocket::{rigid_body, Rocket, M, N};
+use crate::rocket::{world_velocity, S};
 use crate::say;
 
 /// The rocket's study.
@@ -290,7 +291,7 @@ fn stage_landing(
         (
             "speed",
             over_time(t, "rocket landing burn: speed down", "speed [m/s]", &|x| {
-                rigid_body::to_world(x[3], x[4], x[5], x[6], x[7], x[8], x[9]).2
+                world_velocity(x).2
             }),
         ),
         (
@@ -299,7 +300,7 @@ fn stage_landing(
                 t,
                 "rocket landing burn: throttle (its floor is 0.57)",
                 "throttle",
-                &|x| x[14],
+                &|x| x[S.throttle],
             ),
         ),
         (
@@ -309,7 +310,8 @@ fn stage_landing(
                 "rocket landing burn: tilt from upright",
                 "tilt [deg]",
                 &|x| {
-                    let (_, _, up) = rigid_body::to_world(x[3], x[4], x[5], x[6], 1.0, 0.0, 0.0);
+                    let (_, _, up) =
+                        rigid_body::to_world(x[S.q0], x[S.q1], x[S.q2], x[S.q3], 1.0, 0.0, 0.0);
                     (-up).clamp(-1.0, 1.0).acos().to_degrees()
                 },
             ),
@@ -373,12 +375,12 @@ fn run_descent(mission: &Mission, out: &mut Output) -> Result<(), StudyError> {
     out.chart(
         "descent_altitude.svg",
         ("rocket descent: altitude", "t [s]", "altitude [km]"),
-        &by_phase(&|x| -x[2] / 1e3),
+        &by_phase(&|x| -x[S.down] / 1e3),
     )?;
     out.chart(
         "descent_speed.svg",
         ("rocket descent: speed", "t [s]", "speed [m/s]"),
-        &by_phase(&|x| (x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt()),
+        &by_phase(&|x| (x[S.u] * x[S.u] + x[S.v] * x[S.v] + x[S.w] * x[S.w]).sqrt()),
     )?;
     out.chart(
         "descent_pitch.svg",
@@ -388,7 +390,8 @@ fn run_descent(mission: &Mission, out: &mut Output) -> Result<(), StudyError> {
             "pitch [deg]",
         ),
         &by_phase(&|x| {
-            let (bx, _, bz) = rigid_body::to_world(x[3], x[4], x[5], x[6], 1.0, 0.0, 0.0);
+            let (bx, _, bz) =
+                rigid_body::to_world(x[S.q0], x[S.q1], x[S.q2], x[S.q3], 1.0, 0.0, 0.0);
             (-bz).atan2(bx).to_degrees().rem_euclid(360.0)
         }),
     )

@@ -7,6 +7,7 @@ use super::manoeuvres::{LapTuning, Manoeuvre};
 use super::plan::Plan;
 use super::{LapError, FLAT_OUT, LAP_REAR_BRAKE_LIMIT, WHEEL_POWER};
 use crate::car::bike::Bike;
+use crate::car::bike::S;
 use crate::car::bike::{config, flop, M, N};
 use crate::car::track::Track;
 use crate::car::traffic::UP;
@@ -55,7 +56,7 @@ impl LapController {
         lower[1] = LAP_REAR_BRAKE_LIMIT;
         let mut flop = flop(plant, tuning.cost())?;
         flop.set_input_limits(lower, upper)?;
-        let at = track.locate(x0[0], x0[1], None, 0);
+        let at = track.locate(x0[S.x_pos], x0[S.y_pos], None, 0);
         Ok(LapController {
             flop,
             track,
@@ -82,14 +83,16 @@ impl LapController {
     /// Sets the manoeuvre, the road at the preview point and the drive limits for the
     /// car at `x`.
     fn supervise(&mut self, x: &SVector<f64, N>) -> Result<(), FlopError> {
-        let car = self.track.locate(x[0], x[1], Some(self.car_segment), 2);
+        let car = self
+            .track
+            .locate(x[S.x_pos], x[S.y_pos], Some(self.car_segment), 2);
         self.car_segment = car.segment;
-        let v = x[3].hypot(x[4]);
+        let v = x[S.u].hypot(x[S.v]);
         let preview = self.tuning.preview.max(self.tuning.preview_time * v);
-        let (sn, cs) = x[2].sin_cos();
+        let (sn, cs) = x[S.psi].sin_cos();
         let ahead = self.track.locate(
-            x[0] + preview * cs,
-            x[1] + preview * sn,
+            x[S.x_pos] + preview * cs,
+            x[S.y_pos] + preview * sn,
             Some(self.preview_segment),
             2,
         );
@@ -131,7 +134,7 @@ impl LapController {
         })?;
         // The engine's power: P / (2 ω) per axle, below the torque limit.
         let mut upper = self.upper;
-        for (input, spin) in [(1, x[6]), (2, x[7])] {
+        for (input, spin) in [(1, x[S.w_r]), (2, x[S.w_f])] {
             upper[input] = upper[input].min(WHEEL_POWER / (2.0 * spin.abs().max(1.0)));
         }
         self.flop.set_input_limits(self.lower, upper)

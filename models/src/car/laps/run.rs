@@ -8,6 +8,7 @@ use super::manoeuvres::{LapTuning, Manoeuvre};
 use super::plan::Plan;
 use super::{LapError, LAP_REAR_BRAKE_LIMIT};
 use crate::car::bike::Bike;
+use crate::car::bike::S;
 use crate::car::bike::{config, straight, M, N};
 use crate::car::track::Track;
 use crate::car::traffic::{Pose, UP};
@@ -144,9 +145,9 @@ fn drive_for(
     let plant = Bike::default();
     let mut x0 = straight(&plant, start_speed)?;
     let start = track.pose_at(0.0, start_offset);
-    x0[0] = start.x;
-    x0[1] = start.y;
-    x0[2] = start.heading;
+    x0[S.x_pos] = start.x;
+    x0[S.y_pos] = start.y;
+    x0[S.psi] = start.heading;
     let mut controller = LapController::new(track.clone(), plan.clone(), *tuning, &x0)?;
     let mut sim = config(horizon);
     sim.u_min[1] = LAP_REAR_BRAKE_LIMIT;
@@ -155,7 +156,7 @@ fn drive_for(
         lap_length,
         goal: laps as f64 * lap_length,
         gravity: plant.params.g,
-        segment: track.locate(x0[0], x0[1], None, 0).segment,
+        segment: track.locate(x0[S.x_pos], x0[S.y_pos], None, 0).segment,
         distance: 0.0,
         last_s: 0.0,
         last_steer: 0.0,
@@ -208,7 +209,7 @@ impl Recorder<N, M> for LapRecorder<'_> {
             out.steering_jumps += 1;
         }
         self.last_steer = sample.command[0];
-        let at = track.locate(x[0], x[1], Some(self.segment), 2);
+        let at = track.locate(x[S.x_pos], x[S.y_pos], Some(self.segment), 2);
         self.segment = at.segment;
         let mut ds = at.s - self.last_s;
         if track.is_closed() {
@@ -228,17 +229,17 @@ impl Recorder<N, M> for LapRecorder<'_> {
             out.crossings.push(sample.t);
         }
         let pose = Pose {
-            x: x[0],
-            y: x[1],
-            heading: x[2],
+            x: x[S.x_pos],
+            y: x[S.y_pos],
+            heading: x[S.psi],
         };
         let outside = track.outside(&pose, &UP, self.segment);
         if outside > 0.0 {
             out.time_outside += crate::car::bike::STEP;
         }
         out.worst_outside = out.worst_outside.max(outside);
-        let v = x[3].hypot(x[4]);
-        out.peak_lateral_g = out.peak_lateral_g.max((v * x[5]).abs() / self.gravity);
+        let v = x[S.u].hypot(x[S.v]);
+        out.peak_lateral_g = out.peak_lateral_g.max((v * x[S.w]).abs() / self.gravity);
         if sample.t > 1.0 {
             out.speed_range.0 = out.speed_range.0.max(v);
             out.speed_range.1 = out.speed_range.1.min(v);

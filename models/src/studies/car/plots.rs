@@ -5,6 +5,7 @@ use flop_runtime::Trajectory;
 use flop_studies::output::shortest;
 use flop_studies::{Output, Series, StudyError};
 
+use crate::car::bike::S;
 use crate::car::bike::{M, N};
 use crate::car::laps::{self, LapOutcome, Manoeuvre};
 use crate::car::obstacles::ObstacleScenario;
@@ -18,7 +19,7 @@ pub(super) fn road_lines(s: &ObstacleScenario, traj: &Trajectory<N, M>) -> Vec<S
         .x
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            let at = road.arc_length(x[0], x[1]);
+            let at = road.arc_length(x[S.x_pos], x[S.y_pos]);
             (a.min(at), b.max(at))
         });
     let half = road.lane_width / 2.0;
@@ -58,7 +59,12 @@ pub(super) fn stage_trajectory_plots(
     let every = 40; // 10 ms
     let mut paths = vec![Series {
         label: "our car",
-        points: traj.x.iter().step_by(every).map(|x| (x[0], x[1])).collect(),
+        points: traj
+            .x
+            .iter()
+            .step_by(every)
+            .map(|x| (x[S.x_pos], x[S.y_pos]))
+            .collect(),
     }];
     paths.extend(extra);
     out.path_chart(
@@ -161,7 +167,11 @@ pub(super) fn stage_lap_plots(
         &[
             Series {
                 label: "the car",
-                points: o.samples.iter().map(|s| (s.x[0], s.x[1])).collect(),
+                points: o
+                    .samples
+                    .iter()
+                    .map(|s| (s.x[S.x_pos], s.x[S.y_pos]))
+                    .collect(),
             },
             Series {
                 label: "edge",
@@ -184,7 +194,7 @@ pub(super) fn stage_lap_plots(
         &[
             Series {
                 label: "speed",
-                points: o.samples.iter().map(|s| (s.distance, 3.6 * s.x[3].hypot(s.x[4]))).collect(),
+                points: o.samples.iter().map(|s| (s.distance, 3.6 * s.x[S.u].hypot(s.x[S.v]))).collect(),
             },
             Series {
                 label: "manoeuvre",
