@@ -13,8 +13,8 @@ pub mod timing;
 
 use flop_studies::AnyStudy;
 
-/// Every study, in the thesis's order.
-pub static ALL: [&dyn AnyStudy; 6] = [
+/// Every study, in the thesis's order. A slice, so that a new study is one line here.
+pub static ALL: &[&dyn AnyStudy] = &[
     &scalar::ScalarStudy,
     &cartpole::CartPoleStudy,
     &car::CarStudy,
@@ -25,5 +25,5 @@ pub static ALL: [&dyn AnyStudy; 6] = [
 
 /// Every study, in the thesis's order ([`ALL`]).
 pub fn all() -> &'static [&'static dyn AnyStudy] {
-    &ALL
+    ALL
 }
