@@ -43,7 +43,11 @@ pub fn drawn<T: Study>(
     run: RunSeed,
 ) -> (T::Scenario, String) {
     let scenario = study.draw(&loaded.scenario, run);
-    let text = toml::to_string(&scenario).unwrap_or_default();
+    // A draw is the loaded scenario with a few numbers changed, and the loaded one
+    // serialised (`--print-config`), so this does not fail in practice; should it, the
+    // fingerprint is the error's text, which no TOML table is, so that a shard's check
+    // still compares like with like.
+    let text = toml::to_string(&scenario).unwrap_or_else(|error| format!("not TOML: {error}"));
     (scenario, fingerprint(&text))
 }
 
