@@ -189,15 +189,17 @@ pub fn spd_inverse<const K: usize>(m: &SMatrix<f64, K, K>) -> Option<SMatrix<f64
 /// (see the module doc), and this one also runs without an allocator. Set-up work only:
 /// at most 64 sweeps, each O(K³).
 pub fn symmetric_eigenvalues<const K: usize>(m: &SMatrix<f64, K, K>) -> SVector<f64, K> {
-    // Scaled to entries of at most 1, so that the sums of squares below cannot
-    // overflow (entries past ~1e154 would make `size` infinite and stop the sweeps
-    // before the first); the eigenvalues scale back exactly (a power of two).
+    // Scaled to entries below 2, so that the sums of squares below cannot overflow
+    // (entries past ~1e154 would make `size` infinite and stop the sweeps before the
+    // first); the eigenvalues scale back exactly (a power of two). Each triangle is
+    // scaled before the two are added, so that entries near f64::MAX do not overflow.
     let largest = m.amax();
     if !(largest > 0.0) || !largest.is_finite() {
         return m.diagonal();
     }
     let unit = power_of_two_at_least(largest);
-    let mut a = (m + m.transpose()) * (0.5 / unit);
+    let half_scaled = m * (0.5 / unit);
+    let mut a = half_scaled + half_scaled.transpose();
     let size: f64 = a.iter().map(|v| v * v).sum();
     for _ in 0..64 {
         let mut off = 0.0;
@@ -235,10 +237,15 @@ pub fn symmetric_eigenvalues<const K: usize>(m: &SMatrix<f64, K, K>) -> SVector<
     a.diagonal() * unit
 }
 
-/// The smallest power of two ≥ `v` (for finite v > 0): dividing by it is exact.
+/// The largest power of two there is, 2¹⁰²³.
+const LARGEST_POWER_OF_TWO: f64 = f64::from_bits(0x7FE0_0000_0000_0000);
+
+/// The smallest power of two ≥ `v` (for finite v > 0), or 2¹⁰²³ for v above it (the
+/// next, 2¹⁰²⁴, is not a finite f64): dividing by it is exact, and leaves `v` below 2.
+/// At most 1,075 halvings or 1,023 doublings, so it ends for every finite v > 0.
 fn power_of_two_at_least(v: f64) -> f64 {
     let mut p = 1.0f64;
-    while p < v {
+    while p < v && p < LARGEST_POWER_OF_TWO {
         p *= 2.0;
     }
     while p / 2.0 >= v {
@@ -607,6 +614,37 @@ mod tests {
             symmetric_eigenvalues(&SMatrix::<f64, 2, 2>::zeros()),
             SVector::<f64, 2>::zeros()
         );
+    }
+
+    #[test]
+    fn eigenvalues_of_entries_up_to_the_largest_f64_end_and_are_right() {
+        // From 2^1023 up the power of two above an entry is not finite: the search
+        // doubled to infinity and halved it for ever (issue 37, item 1).
+        assert_eq!(LARGEST_POWER_OF_TWO, 2f64.powi(1023));
+        for v in [
+            1e308,
+            f64::MAX,
+            LARGEST_POWER_OF_TWO,
+            1.5 * LARGEST_POWER_OF_TWO,
+        ] {
+            assert_eq!(power_of_two_at_least(v), LARGEST_POWER_OF_TWO, "{v}");
+        }
+        for v in [f64::MIN_POSITIVE, 5e-324, 0.3, 1.0, 3.0, 1e300] {
+            let p = power_of_two_at_least(v);
+            assert!(p >= v && p / 2.0 < v, "{v}: {p}");
+        }
+        let diagonal = SMatrix::<f64, 2, 2>::new(f64::MAX, 0.0, 0.0, 1e308);
+        let ev = symmetric_eigenvalues(&diagonal);
+        assert_eq!((ev.max(), ev.min()), (f64::MAX, 1e308));
+        // Indefinite at the top of the range: the eigenvalues ±1e308 of [[0, a], [a, 0]]
+        // (the sum of the two triangles would overflow if they were added unscaled).
+        let swap = SMatrix::<f64, 2, 2>::new(0.0, 1e308, 1e308, 0.0);
+        let ev = symmetric_eigenvalues(&swap);
+        assert!(
+            (ev.max() - 1e308).abs() < 1e294 && (ev.min() + 1e308).abs() < 1e294,
+            "{ev}"
+        );
+        assert!(min_symmetric_eigenvalue(&swap) < 0.0);
     }
 
     #[test]

@@ -332,3 +332,46 @@ fn a_recorder_that_has_seen_enough_ends_the_run_at_once() {
     assert_eq!(until.samples, (until.at / 1e-3).round() as usize + 1);
     assert!(until.at < 1.0, "stopped at {} s", until.at);
 }
+
+plant! {
+    /// ẋ = −x + u with a weight at the top of f64's range, written in the DSL.
+    pub Heaviest {
+        state { x }
+        input { u }
+        dynamics { der(x) = -x + u; }
+        cost { Q = diag(1e308); R = diag(1.0); dtau = 0.5; }
+    }
+}
+
+/// Ends, as every entry point below does: each once searched for the power of two
+/// above a weight of 2^1023 or more, doubled to infinity and halved it for ever
+/// (issue 37, item 1). What each returns is a result or a typed error.
+#[test]
+fn weights_up_to_the_largest_f64_end_in_a_result_or_a_typed_error() {
+    use flop_runtime::estimator::{Ekf, LinearMeasurement};
+    use flop_runtime::{Nmpc, NmpcSettings, Phase, Schedule};
+    for huge in [1e308, f64::MAX] {
+        let cost = CostSpec::<1, 1> {
+            q: SMatrix::from([[huge]]),
+            ..Decay::default_cost()
+        };
+        assert!(check_cost(&cost).is_ok(), "{huge:e}");
+        let mut flop = FlopController::new(Decay::default(), cost).expect("a definite Q");
+        let s_huge = CostSpec {
+            s: SMatrix::from([[huge]]),
+            ..cost
+        };
+        // Whatever set_cost says of a Q and an S that large, it says it.
+        let _ = flop.set_cost(s_huge);
+        let _ = Schedule::new(Decay::default(), [Phase::new("only", s_huge)]);
+        let _ = Nmpc::new(Decay::default(), cost, NmpcSettings::new(10, 0.1, &cost));
+        let big = SMatrix::<f64, 1, 1>::from([[huge]]);
+        let mut ekf = Ekf::new(Decay::default(), SVector::zeros(), big, big).expect("finite");
+        ekf.reset(SVector::zeros(), big).expect("finite");
+        LinearMeasurement::<1, 1>::new(SMatrix::identity(), SMatrix::zeros(), big)
+            .expect("a definite noise");
+    }
+    let cost = Heaviest::default_cost();
+    assert_eq!(cost.q[(0, 0)], 1e308);
+    assert!(FlopController::new(Heaviest::default(), cost).is_ok());
+}

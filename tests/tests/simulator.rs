@@ -381,6 +381,33 @@ mod perturbations {
     }
 
     #[test]
+    fn a_lag_shorter_than_the_step_is_exact_not_unstable() {
+        // ẋ = u_a under τ from 0.001 h to 10 h, from 0 toward a command of 1:
+        // x(t) = t − τ (1 − e^{−t/τ}) and
+        // u_a(t) = 1 − e^{−t/τ}. Integrated with x by RK4, a lag below about 0.36 h
+        // diverged ("state diverged", issue 37, item 4); in closed form it is exact.
+        let step = 0.01;
+        for tau in [1e-5, 1e-3, 0.003, 0.0035, 0.004, 0.01, 0.1] {
+            let extras = Perturbations {
+                actuator_lag: SVector::from([tau]),
+                ..Perturbations::default()
+            };
+            let traj = run(&Integrator1::default(), 1.0, 0.0, 1.0, step, &extras);
+            let exact = 1.0 - tau * (1.0 - (-1.0 / tau).exp());
+            // x itself is RK4's (Simpson's rule over each step of u_a): off by at most
+            // the first step's h/6 where the lag is far shorter than h, and by
+            // RK4's O((h/τ)⁴) where it is not.
+            let x = traj.x.last().unwrap()[0];
+            let within = if tau >= 0.1 { 1e-8 } else { step / 6.0 };
+            assert!((x - exact).abs() < within, "τ = {tau}: {x} vs {exact}");
+            for (t, u) in traj.t.iter().zip(&traj.u).skip(1) {
+                let want = 1.0 - (-t / tau).exp();
+                assert!((u[0] - want).abs() < 1e-12, "τ = {tau}, t = {t}: {}", u[0]);
+            }
+        }
+    }
+
+    #[test]
     fn step_impulse_and_signal_disturbances() {
         let plant = Decay::default();
         // Step of 2 on ẋ from t = 0.5: x(2) = 2 (1 − e^{−1.5}).

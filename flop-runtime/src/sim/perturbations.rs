@@ -69,7 +69,9 @@ pub struct SensorNoise<const N: usize> {
 #[derive(Clone, Debug)]
 pub struct Perturbations<const N: usize, const M: usize> {
     /// Actuator time constant τ per input, in seconds: the applied input follows the command
-    /// through 1/(1 + τ s), starting from 0. 0 means an ideal actuator.
+    /// through 1/(1 + τ s), starting from 0, in closed form over each integrator step
+    /// (exact for every τ > 0, however short against the step). 0 means an ideal
+    /// actuator.
     pub actuator_lag: SVector<f64, M>,
     /// Disturbances on states.
     pub disturbances: Vec<Disturbance>,
@@ -147,9 +149,14 @@ impl<const N: usize, const M: usize> Perturbations<N, M> {
     }
 }
 
-/// One integrator step of the perturbed plant: x and the applied input u_a together,
-/// with ẋ = f(x, u_a) + disturbance(t), u̇_a = (command − u_a)/τ (u_a = command where
-/// τ = 0), and the running cost at the applied input.
+/// One integrator step of the perturbed plant: ẋ = f(x, u_a) + disturbance(t), and the
+/// running cost at the applied input u_a.
+///
+/// The lag u̇_a = (command − u_a)/τ is linear and its command is held through the step,
+/// so u_a is taken in closed form at each stage, u_a(t + c h) = command + (u_a(t) −
+/// command) e^(−c h/τ), rather than integrated with x: an explicit integrator of the lag
+/// is unstable for τ below about 0.36 h (RK4's stability bound h/τ < 2.785), where the
+/// closed form is exact for every τ > 0 (issue 37, item 4). u_a = command where τ = 0.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn perturbed_step<P: Plant<N, M>, const N: usize, const M: usize>(
     plant: &P,
@@ -164,46 +171,42 @@ pub(super) fn perturbed_step<P: Plant<N, M>, const N: usize, const M: usize>(
 ) -> (SVector<f64, N>, SVector<f64, M>, f64) {
     let lag = &extras.actuator_lag;
     let step_start = t;
-    let ideal = |ua: &SVector<f64, M>| {
-        SVector::<f64, M>::from_fn(|j, _| if lag[j] > 0.0 { ua[j] } else { command[j] })
-    };
-    let deriv = |t: f64, x: &SVector<f64, N>, ua: &SVector<f64, M>| {
-        let ua = ideal(ua);
-        let dx = plant.dynamics(x, &ua) + extras.rate(t, step_start);
-        let dua = SVector::<f64, M>::from_fn(|j, _| {
+    // e^(−h/(2τ)) per lagged input, and its square for the whole step.
+    let half = SVector::<f64, M>::from_fn(|j, _| {
+        if lag[j] > 0.0 {
+            (-0.5 * h / lag[j]).exp()
+        } else {
+            0.0
+        }
+    });
+    let at = |decay: &SVector<f64, M>| {
+        SVector::<f64, M>::from_fn(|j, _| {
             if lag[j] > 0.0 {
-                (command[j] - ua[j]) / lag[j]
+                command[j] + (applied[j] - command[j]) * decay[j]
             } else {
-                0.0
+                command[j]
             }
-        });
-        (dx, dua, running(x, &ua))
+        })
+    };
+    let start =
+        SVector::<f64, M>::from_fn(|j, _| if lag[j] > 0.0 { applied[j] } else { command[j] });
+    let (middle, end) = (at(&half), at(&half.component_mul(&half)));
+    let deriv = |t: f64, x: &SVector<f64, N>, ua: &SVector<f64, M>| {
+        let dx = plant.dynamics(x, ua) + extras.rate(t, step_start);
+        (dx, running(x, ua))
     };
     match integrator {
         Integrator::Euler => {
-            let (dx, du, l) = deriv(t, x, applied);
-            (x + dx * h, ideal(&(applied + du * h)), l * h)
+            let (dx, l) = deriv(t, x, &start);
+            (x + dx * h, end, l * h)
         }
         Integrator::Rk4 => {
-            let (k1, q1, l1) = deriv(t, x, applied);
-            let (k2, q2, l2) = deriv(
-                t + h / 2.0,
-                &(x + k1 * (h / 2.0)),
-                &(applied + q1 * (h / 2.0)),
-            );
-            let (k3, q3, l3) = deriv(
-                t + h / 2.0,
-                &(x + k2 * (h / 2.0)),
-                &(applied + q2 * (h / 2.0)),
-            );
-            let (k4, q4, l4) = deriv(t + h, &(x + k3 * h), &(applied + q3 * h));
+            let (k1, l1) = deriv(t, x, &start);
+            let (k2, l2) = deriv(t + h / 2.0, &(x + k1 * (h / 2.0)), &middle);
+            let (k3, l3) = deriv(t + h / 2.0, &(x + k2 * (h / 2.0)), &middle);
+            let (k4, l4) = deriv(t + h, &(x + k3 * h), &end);
             let dx = (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-            let du = (q1 + q2 * 2.0 + q3 * 2.0 + q4) * (h / 6.0);
-            (
-                x + dx,
-                ideal(&(applied + du)),
-                (l1 + 2.0 * l2 + 2.0 * l3 + l4) * (h / 6.0),
-            )
+            (x + dx, end, (l1 + 2.0 * l2 + 2.0 * l3 + l4) * (h / 6.0))
         }
     }
 }
