@@ -44,11 +44,9 @@ pub fn controllability<const N: usize, const M: usize>(
             what: "the controllability data (A, B)",
         });
     }
-    if !(rel_tol.is_finite() && rel_tol >= 0.0) {
-        return Err(FlopError::NonFiniteSetting {
-            what: "the rank tolerance (it must be finite and ≥ 0)",
-        });
-    }
+    crate::validate::check_scalar(rel_tol, "the rank tolerance", "it must be ≥ 0", |t| {
+        t >= 0.0
+    })?;
     if N == 0 || M == 0 {
         return Ok(Controllability {
             rank: 0,

@@ -139,4 +139,14 @@ pub enum FlopError {
     /// The law produced NaN or an infinity (for example from an overflowing plant).
     #[error("the control law produced a non-finite input")]
     NonFiniteOutput,
+    /// A finite setting outside the range the law accepts.
+    #[error("invalid setting: {what} is {value}; {allowed}")]
+    SettingOutOfRange {
+        /// Which setting.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The range it must be in.
+        allowed: &'static str,
+    },
 }

@@ -34,6 +34,11 @@ use crate::error::FlopError;
 use crate::math::Real as _;
 use crate::plant::Plant;
 
+/// The most Runge-Kutta steps an [`Ekf`] takes per prediction ([`Ekf::with_substeps`]):
+/// a prediction's cost is bounded, and a step that needs more is a filter period too
+/// long for the plant.
+pub const MAX_SUBSTEPS: usize = 10_000;
+
 /// Why the filter refused a step, a reading or its set-up.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum EstimatorError {
@@ -43,6 +48,15 @@ pub enum EstimatorError {
     /// The number of Runge-Kutta steps per prediction must be at least 1.
     #[error("the prediction needs at least one Runge-Kutta step per call")]
     NoSubsteps,
+    /// The gate of [`Ekf::with_gate`] is NaN or negative, so that it would reject every
+    /// reading.
+    #[error(
+        "the filter's gate must be a number ≥ 0 (a χ² quantile of the reading's size), got {0}"
+    )]
+    BadGate(f64),
+    /// More Runge-Kutta steps per prediction than [`MAX_SUBSTEPS`].
+    #[error("the prediction takes at most {MAX_SUBSTEPS} Runge-Kutta steps per call, got {0}; lengthen the filter's period instead")]
+    TooManySubsteps(usize),
     /// The input holds NaN or an infinity at this entry.
     #[error("the input's entry {0} is not finite")]
     NonFiniteInput(usize),
@@ -67,6 +81,17 @@ pub enum EstimatorError {
         nis: f64,
         /// The gate.
         gate: f64,
+    },
+    /// The reading is so far from the prediction that its normalised innovation squared
+    /// yᵀ S⁻¹ y overflows an f64 (a reading in the wrong units, or a sensor fault):
+    /// the filter cannot weigh it, and an update would carry the overflow into the
+    /// estimate.
+    #[error("the reading is too far from the estimate to weigh (its normalised innovation squared overflows; the largest residual is {residual:e} at entry {index}): check the reading's units")]
+    InnovationOverflow {
+        /// The entry of the largest residual.
+        index: usize,
+        /// That residual.
+        residual: f64,
     },
     /// A covariance or noise matrix is not finite, symmetric and positive semi-definite
     /// (a reading's noise: positive definite).
@@ -145,14 +170,16 @@ impl<const N: usize, const K: usize> StateMeasurement<N, K> {
                 });
             }
             let s = std_devs[k];
-            if !(s > 0.0 && (s * s).is_finite()) {
-                return Err(EstimatorError::BadCovariance {
-                    matrix: "a reading's noise",
-                    reason: FlopError::NonFiniteSetting {
-                        what: "a standard deviation (finite and > 0, with a finite square)",
-                    },
-                });
-            }
+            crate::validate::check_scalar(
+                s,
+                "a standard deviation",
+                "it must be > 0, with a square that is a finite f64",
+                |s| s > 0.0 && (s * s).is_finite(),
+            )
+            .map_err(|reason| EstimatorError::BadCovariance {
+                matrix: "a reading's noise",
+                reason,
+            })?;
             noise[(k, k)] = s * s;
             angles[k] = P::ANGLE_STATES[indices[k]];
         }
@@ -318,12 +345,16 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Ekf<P, N, M> {
         if substeps == 0 {
             return Err(EstimatorError::NoSubsteps);
         }
+        if substeps > MAX_SUBSTEPS {
+            return Err(EstimatorError::TooManySubsteps(substeps));
+        }
         self.substeps = substeps;
         Ok(self)
     }
 
     /// Rejects readings whose normalised innovation squared exceeds `gate` (a χ²
-    /// quantile: 9.21 is 99 % for two components); `None` accepts every reading.
+    /// quantile: 9.21 is 99 % for two components); `None` accepts every reading. A gate
+    /// that is NaN or negative makes every update an [`EstimatorError::BadGate`].
     pub fn with_gate(mut self, gate: Option<f64>) -> Self {
         self.gate = gate;
         self
@@ -469,7 +500,17 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Ekf<P, N, M> {
         let s_inv =
             crate::linalg::spd_inverse(&s).ok_or(EstimatorError::InnovationNotPositiveDefinite)?;
         let nis = (residual.transpose() * s_inv * residual)[(0, 0)];
+        if !nis.is_finite() {
+            let index = residual.iamax();
+            return Err(EstimatorError::InnovationOverflow {
+                index,
+                residual: residual[index],
+            });
+        }
         if let Some(gate) = self.gate {
+            if !(gate >= 0.0) {
+                return Err(EstimatorError::BadGate(gate));
+            }
             if !(nis <= gate) {
                 return Err(EstimatorError::Gated { nis, gate });
             }

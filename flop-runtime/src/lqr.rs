@@ -176,9 +176,16 @@ pub fn scalar_lqr_gain(a: f64, b: f64, q: f64, r: f64) -> Result<f64, FlopError>
             min_eigenvalue: q,
         });
     }
-    if !(a.is_finite() && b.is_finite()) || b == 0.0 {
+    if !(a.is_finite() && b.is_finite()) {
         return Err(FlopError::NonFiniteSetting {
-            what: "the linearisation (a, b ≠ 0)",
+            what: "the linearisation (a, b)",
+        });
+    }
+    if b == 0.0 {
+        return Err(FlopError::SettingOutOfRange {
+            what: "the input gain b",
+            value: b,
+            allowed: "it must be ≠ 0 (an input that does not act cannot stabilise)",
         });
     }
     // s = √(a² + b²q/r) by hypot, which does not overflow where a² would; for a ≤ 0

@@ -46,7 +46,7 @@ pub const FREE_LIMIT: f64 = 3.0;
 /// How [`Nmpc`] predicts and how hard it optimises.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NmpcSettings<const N: usize, const M: usize> {
-    /// Number of control intervals in the prediction (≥ 1).
+    /// Number of control intervals in the prediction (1 to [`MAX_INTERVALS`]).
     pub intervals: usize,
     /// Length of one interval in seconds: the control period.
     pub interval: f64,
@@ -67,6 +67,13 @@ pub struct NmpcSettings<const N: usize, const M: usize> {
     /// L-BFGS memory (≥ 1).
     pub memory: usize,
 }
+
+/// The most intervals an NMPC plans over ([`NmpcSettings::intervals`]).
+pub const MAX_INTERVALS: usize = 100_000;
+/// The most Euler steps per interval ([`NmpcSettings::substeps`]).
+pub const MAX_INTERVAL_SUBSTEPS: usize = 1_000;
+/// The largest L-BFGS memory ([`NmpcSettings::memory`]).
+pub const MAX_MEMORY: usize = 1_000;
 
 impl<const N: usize, const M: usize> NmpcSettings<N, M> {
     /// `intervals` intervals of `interval` seconds, one Euler step each, the terminal
@@ -94,15 +101,66 @@ impl<const N: usize, const M: usize> NmpcSettings<N, M> {
 
     fn check(&self) -> Result<(), FlopError> {
         let bad = |what| Err(FlopError::NonFiniteSetting { what });
-        if self.intervals == 0 || self.substeps == 0 || self.memory == 0 || self.max_iterations == 0
-        {
-            return bad("the NMPC's intervals, substeps, memory or iterations (each must be ≥ 1)");
+        for (what, zero) in [
+            ("the NMPC's intervals", self.intervals == 0),
+            ("the NMPC's substeps", self.substeps == 0),
+            ("the NMPC's memory", self.memory == 0),
+            ("the NMPC's iterations", self.max_iterations == 0),
+        ] {
+            if zero {
+                return Err(FlopError::SettingOutOfRange {
+                    what,
+                    value: 0.0,
+                    allowed: "it must be at least 1",
+                });
+            }
         }
-        if !(self.interval.is_finite() && self.interval > 0.0) {
-            return bad("the NMPC's interval (it must be finite and > 0)");
+        // Each call plans intervals × M inputs and integrates intervals × substeps steps,
+        // per L-BFGS iteration, with memory pairs of that size: bounded, so that a
+        // controller cannot ask for a plan no machine holds.
+        for (what, value, max, allowed) in [
+            (
+                "the NMPC's intervals",
+                self.intervals,
+                MAX_INTERVALS,
+                "it must be at most 100,000",
+            ),
+            (
+                "the NMPC's substeps",
+                self.substeps,
+                MAX_INTERVAL_SUBSTEPS,
+                "it must be at most 1,000",
+            ),
+            (
+                "the NMPC's memory",
+                self.memory,
+                MAX_MEMORY,
+                "it must be at most 1,000",
+            ),
+        ] {
+            if value > max {
+                return Err(FlopError::SettingOutOfRange {
+                    what,
+                    value: value as f64,
+                    allowed,
+                });
+            }
+        }
+        crate::validate::check_scalar(
+            self.interval,
+            "the NMPC's interval",
+            "it must be > 0",
+            |v| v > 0.0,
+        )?;
+        if self.gradient_tolerance.is_nan() {
+            return bad("the NMPC's gradient tolerance");
         }
         if !(self.gradient_tolerance >= 0.0) {
-            return bad("the NMPC's gradient tolerance (it must be ≥ 0)");
+            return Err(FlopError::SettingOutOfRange {
+                what: "the NMPC's gradient tolerance",
+                value: self.gradient_tolerance,
+                allowed: "it must be ≥ 0",
+            });
         }
         if !self.terminal.iter().all(|v| v.is_finite()) {
             return bad("the NMPC's terminal weight");
@@ -348,7 +406,9 @@ pub enum NmpcError {
         value: f64,
     },
     /// Every plan the minimiser tried, the previous one included, gave a non-finite
-    /// first input.
+    /// first input. A guard: a non-finite best plan is replaced by the warm start, and
+    /// the inputs are finite functions of a finite plan, so no input known today
+    /// reaches it (no test produces it).
     #[error("the NMPC's plan gave a non-finite input")]
     NonFiniteInput,
 }

@@ -45,21 +45,40 @@ impl<const N: usize, const K: usize> Waypoints<N, K> {
     /// The waypoints `points` (K ≥ 1), arrival within `radius` (≥ 0) of each in the
     /// weighted distance (`weights` ≥ 0; 0 leaves a state out, such as a velocity that
     /// need not be reached), with `angles` the plant's angle states
-    /// ([`Plant::ANGLE_STATES`]). `NonFiniteSetting` for non-finite or negative data, or
-    /// no waypoint.
+    /// ([`Plant::ANGLE_STATES`]). `NonFiniteSetting` for non-finite data;
+    /// `SettingOutOfRange` for no waypoint, a negative radius or a negative weight.
     pub fn new(
         points: [SVector<f64, N>; K],
         radius: f64,
         weights: SVector<f64, N>,
         angles: [bool; N],
     ) -> Result<Self, FlopError> {
-        let finite = points.iter().all(|p| p.iter().all(|v| v.is_finite()));
-        let sound = radius.is_finite() && radius >= 0.0;
-        let weighted = weights.iter().all(|w| w.is_finite() && *w >= 0.0);
-        if K == 0 || !(finite && sound && weighted) {
-            return Err(FlopError::NonFiniteSetting {
-                what: "the waypoints (at least one, finite, with a finite radius and weights ≥ 0)",
+        if K == 0 {
+            return Err(FlopError::SettingOutOfRange {
+                what: "the number of waypoints",
+                value: 0.0,
+                allowed: "give at least one",
             });
+        }
+        if !points.iter().all(|p| p.iter().all(|v| v.is_finite())) {
+            return Err(FlopError::NonFiniteSetting {
+                what: "the waypoints",
+            });
+        }
+        let at_least_zero = |v: f64| v >= 0.0;
+        crate::validate::check_scalar(
+            radius,
+            "the waypoints' radius",
+            "it must be ≥ 0",
+            at_least_zero,
+        )?;
+        for &w in weights.iter() {
+            crate::validate::check_scalar(
+                w,
+                "a waypoint weight",
+                "each must be ≥ 0",
+                at_least_zero,
+            )?;
         }
         Ok(Self {
             points,
@@ -124,7 +143,8 @@ impl<const N: usize, const K: usize> CubicBezier<N, K> {
     /// The curve with control points `control` in the states `positions` (and their
     /// velocities `velocities`, if the plant has them), from `start` for `duration`
     /// seconds, the other states' targets from `base`. `NonFiniteSetting` for
-    /// non-finite data, a duration ≤ 0, or a state index beyond the plant's.
+    /// non-finite data; `SettingOutOfRange` for a duration ≤ 0, a state index beyond
+    /// the plant's, or a state named twice (among the positions and the velocities).
     pub fn new(
         control: [SVector<f64, K>; 4],
         start: f64,
@@ -135,16 +155,42 @@ impl<const N: usize, const K: usize> CubicBezier<N, K> {
     ) -> Result<Self, FlopError> {
         let finite = control.iter().all(|p| p.iter().all(|v| v.is_finite()))
             && base.iter().all(|v| v.is_finite())
-            && start.is_finite()
-            && duration.is_finite()
-            && duration > 0.0;
-        let in_range = positions
+            && start.is_finite();
+        if !finite {
+            return Err(FlopError::NonFiniteSetting {
+                what: "the Bézier curve (its control points, base or start)",
+            });
+        }
+        crate::validate::check_scalar(
+            duration,
+            "the Bézier curve's duration",
+            "it must be > 0",
+            |d| d > 0.0,
+        )?;
+        if let Some(&beyond) = positions
             .iter()
             .chain(velocities.iter().flatten())
-            .all(|&i| i < N);
-        if !(finite && in_range) {
-            return Err(FlopError::NonFiniteSetting {
-                what: "the Bézier curve (finite points, a duration > 0, state indices below N)",
+            .find(|&&i| i >= N)
+        {
+            return Err(FlopError::SettingOutOfRange {
+                what: "a state index of the Bézier curve",
+                value: beyond as f64,
+                allowed: "each must be below the plant's number of states",
+            });
+        }
+        // One state cannot follow two coordinates (or a coordinate and a rate): the
+        // later would overwrite the earlier's target without a word.
+        let named: &[usize] = &positions;
+        let rates: &[usize] = velocities.as_ref().map_or(&[], |v| v.as_slice());
+        let all = || named.iter().chain(rates);
+        if let Some((_, &twice)) = all()
+            .enumerate()
+            .find(|&(k, i)| all().skip(k + 1).any(|j| j == i))
+        {
+            return Err(FlopError::SettingOutOfRange {
+                what: "a state index of the Bézier curve",
+                value: twice as f64,
+                allowed: "each state at most once among the positions and the velocities",
             });
         }
         Ok(Self {

@@ -116,7 +116,8 @@ impl<S: Measurement<N, K>, const N: usize, const K: usize> Sensor<S, N, K> {
     /// Delivers each reading `latency` seconds after it was taken.
     pub fn with_latency(mut self, latency: f64) -> Result<Self, SensorError> {
         let max = self.period * (MAX_PENDING - 1) as f64;
-        if !(latency >= 0.0 && latency <= max) {
+        // Finite, even where the bound is not (a rate so slow that 63 periods overflow).
+        if !(latency >= 0.0 && latency <= max && latency.is_finite()) {
             return Err(SensorError::BadLatency { latency, max });
         }
         self.latency = latency;
@@ -164,11 +165,26 @@ impl<S: Measurement<N, K>, const N: usize, const K: usize> Sensor<S, N, K> {
     /// sample instant up to `t`, and returns the newest reading due by `t`, if any
     /// (older ones due by `t` are superseded: a loop polls at least as fast as the
     /// sensor reads).
+    ///
+    /// A poll that finds more samples due than the sensor can hold ([`MAX_PENDING`]: a
+    /// loop far slower than the sensor, or a first poll late in time) takes only the
+    /// newest [`MAX_PENDING`] of them, the only ones it could still deliver; a `t` that
+    /// is not finite, or past 2⁵³ sample periods, reads nothing. So a poll costs at most
+    /// [`MAX_PENDING`] readings, whatever `t` is.
     pub fn poll(&mut self, t: f64, x: &SVector<f64, N>, rates: &Rates<N>) -> Option<Reading<K>> {
         // Times are compared with a tolerance of a millionth of the period, so that a
         // sample due at 0.3 s is taken at t = 300 × 1 ms although 3 × 0.1 exceeds 0.3
         // in floating point.
         let due = t + self.period * 1e-6;
+        // The index of the last sample due, where the sample counter can still count.
+        let last = (due / self.period).floor();
+        if !(last < 9007199254740992.0) {
+            return None;
+        }
+        if last >= 0.0 {
+            let skip_to = (last as u64 + 1).saturating_sub(MAX_PENDING as u64);
+            self.taken = self.taken.max(skip_to);
+        }
         // Take every sample due by t (the state is the one at t: the loop's resolution).
         while (self.taken as f64) * self.period <= due {
             let taken_at = self.taken as f64 * self.period;
@@ -222,6 +238,19 @@ pub enum EstimatedError<E> {
     /// The inner controller failed at the estimate.
     #[error("the controller failed at the estimate: {0}")]
     Controller(E),
+    /// The input limits of [`Estimated::with_input_limits`] hold no input: a NaN, a
+    /// lower limit above the upper, or a limit that only an infinite input meets.
+    #[error(
+        "the estimator's input limits of input {index} hold no finite input: [{lower}, {upper}]"
+    )]
+    InvalidInputLimits {
+        /// Which input.
+        index: usize,
+        /// Its lower limit.
+        lower: f64,
+        /// Its upper limit.
+        upper: f64,
+    },
 }
 
 /// A controller that sees the plant only through its sensors; see the module doc.
@@ -259,7 +288,9 @@ where
 
     /// The input limits the simulator saturates the input at (its `SimConfig::u_min`
     /// and `u_max`): the estimator predicts under the saturated input, which is what the
-    /// plant receives.
+    /// plant receives. ±∞ is no limit; limits that hold no finite input (a NaN, lower
+    /// above upper, a lower limit of +∞) make every step an
+    /// [`EstimatedError::InvalidInputLimits`].
     pub fn with_input_limits(mut self, lower: SVector<f64, M>, upper: SVector<f64, M>) -> Self {
         self.limits = (lower, upper);
         self
@@ -297,6 +328,18 @@ where
     type Error = EstimatedError<C::Error>;
 
     fn control(&mut self, t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, Self::Error> {
+        // Checked before the filter moves, so that a refused step changes nothing.
+        let (lower, upper) = &self.limits;
+        for index in 0..M {
+            let (lo, hi) = (lower[index], upper[index]);
+            if !(lo <= hi && lo < f64::INFINITY && hi > f64::NEG_INFINITY) {
+                return Err(EstimatedError::InvalidInputLimits {
+                    index,
+                    lower: lo,
+                    upper: hi,
+                });
+            }
+        }
         if let Some((t_last, u_last)) = self.last {
             if t > t_last {
                 self.ekf.predict(&u_last, t - t_last)?;

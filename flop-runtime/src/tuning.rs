@@ -97,11 +97,12 @@ pub fn min_norm_g0<const N: usize, const M: usize>(
 ) -> Result<MinNormG0, FlopError> {
     let r_inv = linalg::spd_inverse(r).ok_or(FlopError::NotPositiveDefinite)?;
     let rate = phi.norm() + (b * r_inv * b.transpose() * q).norm().sqrt();
-    if !(rate.is_finite() && rate > 0.0) {
-        return Err(FlopError::NonFiniteSetting {
-            what: "the linearisation (Φ, B, Q)",
-        });
-    }
+    crate::validate::check_scalar(
+        rate,
+        "the linearisation's scale ‖Φ‖ + ‖B R⁻¹ Bᵀ Q‖^½",
+        "it must be > 0 (Φ and B R⁻¹ Bᵀ Q both zero leave nothing to match)",
+        |r| r > 0.0,
+    )?;
     let f = MismatchNorm { phi, b, q, r };
     let points = 801;
     let grid: Vec<f64> = (0..points)

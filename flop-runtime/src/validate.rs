@@ -7,6 +7,28 @@ use nalgebra::SMatrix;
 use crate::error::FlopError;
 use crate::plant::CostSpec;
 
+/// Checks a scalar setting: `NonFiniteSetting` for NaN or an infinity, and
+/// `SettingOutOfRange` (naming the value and `allowed`) for a finite value that `ok`
+/// refuses, so that a message never calls a finite number "non-finite".
+pub(crate) fn check_scalar(
+    value: f64,
+    what: &'static str,
+    allowed: &'static str,
+    ok: impl Fn(f64) -> bool,
+) -> Result<(), FlopError> {
+    if !value.is_finite() {
+        return Err(FlopError::NonFiniteSetting { what });
+    }
+    if !ok(value) {
+        return Err(FlopError::SettingOutOfRange {
+            what,
+            value,
+            allowed,
+        });
+    }
+    Ok(())
+}
+
 /// Relative tolerance of the symmetry and semi-definiteness checks: entries may differ
 /// by rounding in the last few bits of the largest entry.
 const RELATIVE_TOLERANCE: f64 = 1e-12;

@@ -22,6 +22,17 @@ pub struct Invocation {
 /// wherever it stands: at the top, in a module, in a function body. `Err` with the
 /// line and column when the file is not Rust.
 pub fn invocations(source: &str) -> Result<Vec<Invocation>, String> {
+    // syn parses nested groups and prefix operators by recursion on this thread's
+    // stack: 5,000 nested parentheses overflowed it (issue 37, item 9). The tokens are
+    // read without recursion first and held to the macro's own bound.
+    let at = |span: proc_macro2::Span| {
+        let at = span.start();
+        format!("line {}, column {}", at.line, at.column + 1)
+    };
+    let tokens: TokenStream = source
+        .parse()
+        .map_err(|e: proc_macro2::LexError| format!("{}: {e}", at(e.span())))?;
+    flop_engine::span::check_nesting(&tokens).map_err(|e| format!("{}: {e}", at(e.span())))?;
     let file = syn::parse_file(source).map_err(|e| {
         let at = e.span().start();
         format!("line {}, column {}: {e}", at.line, at.column + 1)
@@ -190,5 +201,28 @@ mod tests {
             e.contains("unknown name `y`") && e.contains("line 1, column 58"),
             "{e}"
         );
+    }
+
+    /// 5,000 nested parentheses overflowed the stack in syn (issue 37, item 9); the
+    /// bound refuses them with the place, on a thread with a small stack (1 MiB).
+    #[test]
+    fn deep_nesting_is_refused_at_its_place_without_recursion() {
+        let deep = format!(
+            "fn main() {{\n    let a = {}1{};\n}}\n",
+            "(".repeat(5_000),
+            ")".repeat(5_000)
+        );
+        let e = std::thread::Builder::new()
+            .stack_size(1 << 20)
+            .spawn(move || expand_source(&deep, None))
+            .unwrap()
+            .join()
+            .expect("no stack overflow")
+            .unwrap_err();
+        assert!(e.starts_with("line 2, column "), "{e}");
+        assert!(e.contains("128"), "{e}");
+        // Unbalanced groups are the lexer's error, with their place.
+        let e = expand_source("fn f() { (1 ] }", None).unwrap_err();
+        assert!(e.starts_with("line 1"), "{e}");
     }
 }

@@ -489,4 +489,75 @@ mod tests {
         }
         std::fs::remove_dir_all(&dir).unwrap();
     }
+
+    /// Every way the shards of a merge can disagree is refused, naming the files and
+    /// what differs (issue 37, item 12); the shares of one campaign join in index order.
+    #[test]
+    fn shards_of_different_campaigns_or_splits_do_not_join() {
+        let header = |index: u64| Header {
+            model: "m".into(),
+            scenario: "s".into(),
+            settings: fingerprint("x"),
+            runs: 4,
+            seed: 7,
+            shard: Shard { index, count: 2 },
+        };
+        let file = |h: Header| {
+            let range = h.shard.range(h.runs);
+            ShardFile {
+                records: range.map(|i| record(i, vec![Some(i as f64)])).collect(),
+                header: h,
+            }
+        };
+        let named = |name: &str, f: ShardFile| (name.to_string(), f);
+        // In any order, the shares join into the whole campaign.
+        let (whole, records) = join(vec![
+            named("b.csv", file(header(1))),
+            named("a.csv", file(header(0))),
+        ])
+        .unwrap();
+        assert_eq!(whole.shard, Shard { index: 0, count: 1 });
+        let indices: Vec<u64> = records.iter().map(|r| r.index).collect();
+        assert_eq!(indices, [0, 1, 2, 3]);
+        type Change = fn(&mut Header);
+        let differs: [(&str, Change); 6] = [
+            ("model", |h| h.model = "n".into()),
+            ("scenario", |h| h.scenario = "t".into()),
+            ("settings", |h| h.settings = fingerprint("y")),
+            ("runs", |h| h.runs = 6),
+            ("seed", |h| h.seed = 8),
+            ("shard count", |h| h.shard.count = 3),
+        ];
+        for (what, change) in differs {
+            let mut other = header(1);
+            change(&mut other);
+            let e = join(vec![
+                named("a.csv", file(header(0))),
+                named("b.csv", file(other)),
+            ])
+            .unwrap_err();
+            assert_eq!(e.file, "b.csv and a.csv", "{what}: {e}");
+            assert!(
+                e.message.contains(&format!("`{what}` differs")),
+                "{what}: {e}"
+            );
+        }
+        let e = join(vec![
+            named("a.csv", file(header(0))),
+            named("b.csv", file(header(1))),
+            named("c.csv", file(header(1))),
+        ])
+        .unwrap_err();
+        assert!(e.message.contains("a share is given twice"), "{e}");
+        let e = join(vec![
+            named("a.csv", file(header(0))),
+            named("c.csv", file(header(0))),
+        ])
+        .unwrap_err();
+        assert!(e.message.contains("both are shard 0/2"), "{e}");
+        let e = join(vec![named("b.csv", file(header(1)))]).unwrap_err();
+        assert!(e.message.contains("missing shards: 0/2"), "{e}");
+        let e = join(Vec::new()).unwrap_err();
+        assert!(e.message.contains("at least one shard file"), "{e}");
+    }
 }

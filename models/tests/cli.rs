@@ -873,6 +873,38 @@ fn a_closed_stdout_ends_the_printing_but_not_the_files() {
     }
 }
 
+/// An error printed to a full stderr is lost, but the program still ends with its
+/// failure code, not a panic's 101 (issue 37, item 8: `eprintln!` panics there).
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_stderr_still_ends_in_the_failure_code() {
+    use std::process::Stdio;
+    let full = || std::fs::OpenOptions::new().write(true).open("/dev/full");
+    if full().is_err() {
+        return; // no /dev/full in this container: nothing to test against
+    }
+    for (program, args) in [
+        (env!("CARGO_BIN_EXE_flop"), &["run", "no-such-model"][..]),
+        (
+            env!("CARGO_BIN_EXE_flop"),
+            &["sweep", "scalar", "--runs", "0"][..],
+        ),
+        (env!("CARGO_BIN_EXE_car"), &["--no-such-option"][..]),
+    ] {
+        let out = Command::new(program)
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(full().unwrap())
+            .output()
+            .expect("it runs");
+        assert!(
+            matches!(out.status.code(), Some(1) | Some(2)),
+            "{program} {args:?}: {:?}",
+            out.status
+        );
+    }
+}
+
 #[test]
 fn an_unwritable_out_is_found_before_the_run() {
     let dir = scratch("unwritable");
@@ -928,6 +960,30 @@ fn huge_and_tiny_numbers_are_printed_compactly() {
     );
     let longest = s.lines().map(|l| l.chars().count()).max().unwrap_or(0);
     assert!(longest < 100, "a line of {longest} characters: {s}");
+}
+
+/// A clearance never measured (the craft starts within its arrival radius) is said to
+/// be so, not printed as an infinite result (issue 37, item 8).
+#[test]
+fn an_unmeasured_clearance_is_not_printed_as_a_result() {
+    let dir = scratch("unmeasured");
+    let config = dir.join("near.toml");
+    std::fs::write(
+        &config,
+        "scenario = \"thesis\"\n[mission]\narrival_radius = 10000.0\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let s = ok(&[
+        "run",
+        "catamaran",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(s.contains("clearance to the hulls not measured"), "{s}");
+    assert!(!s.contains("inf"), "{s}");
 }
 
 #[test]

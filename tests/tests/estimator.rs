@@ -286,6 +286,19 @@ fn bad_steps_and_readings_are_typed_errors_that_change_nothing() {
         .with_substeps(0),
         Err(EstimatorError::NoSubsteps)
     ));
+    // usize::MAX steps per prediction never returned (issue 37, item 6).
+    for substeps in [flop_runtime::estimator::MAX_SUBSTEPS + 1, usize::MAX] {
+        let ekf = Ekf::new(
+            Oscillator::default(),
+            SVector::zeros(),
+            SMatrix::identity(),
+            qc,
+        );
+        assert!(matches!(
+            ekf.unwrap().with_substeps(substeps),
+            Err(EstimatorError::TooManySubsteps(n)) if n == substeps
+        ));
+    }
 }
 
 #[test]

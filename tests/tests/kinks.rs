@@ -43,6 +43,22 @@ plant! {
 }
 
 plant! {
+    /// sqrt's kinks written with powf and an exponent below 1: the rule must be sqrt's
+    /// (issue 37, item 9: `powf(·, 0.5)` gave a NaN where sqrt gives 0).
+    pub HalfPowers {
+        state { a, b, c, d }
+        input { u }
+        dynamics {
+            der(a) = (a * a + b * b).powf(0.5) * b.tanh() + u;
+            der(b) = c.powf(0.5 + 0.1 * d.sin());
+            der(c) = (a * a + b * b).sqrt() * b.tanh();
+            der(d) = c.powf(0.5);
+        }
+        cost { Q = diag(1.0, 1.0, 1.0, 1.0); R = diag(1.0); dtau = 0.1; }
+    }
+}
+
+plant! {
     /// sqrt alone: at 0 its derivative is the one-sided +∞, not a finite number.
     pub Root {
         state { x }
@@ -169,4 +185,32 @@ fn sqrt_alone_keeps_its_infinite_one_sided_derivative() {
         Root::default().dynamics(&SVector::from([4.0]), &SVector::zeros())[0],
         2.0
     );
+}
+
+#[test]
+fn powf_below_one_takes_sqrts_rule_at_zero() {
+    let plant = HalfPowers::default();
+    // At the origin the norm's partials are 0, written with powf(0.5) as with sqrt.
+    let x = SVector::<f64, 4>::from([0.0, 0.0, 0.0, 0.7]);
+    let phi = plant.drift_jacobian(&x);
+    assert_eq!(phi.row(0), phi.row(2), "{phi}");
+    assert_eq!((phi[(0, 0)], phi[(0, 1)]), (0.0, 0.0), "{phi}");
+    // c^(0.5 + 0.1 sin d) at c = 0: ∂/∂c is the one-sided +∞, ∂/∂d (da = 0 there) is 0,
+    // not ∞ · 0 = NaN.
+    assert_eq!(phi[(1, 2)], f64::INFINITY, "{phi}");
+    assert_eq!(phi[(1, 3)], 0.0, "{phi}");
+    // c^0.5 alone keeps sqrt's one-sided +∞ at 0, and its other partials are 0.
+    assert_eq!(phi[(3, 2)], f64::INFINITY, "{phi}");
+    assert_eq!(
+        (phi[(3, 0)], phi[(3, 1)], phi[(3, 3)]),
+        (0.0, 0.0, 0.0),
+        "{phi}"
+    );
+    assert_eq!(plant.fused(&x).phi_jacobian, phi);
+    // Away from the kinks the rule is the classical one (against sqrt's, and c^0.5's
+    // derivative 0.5 / sqrt c).
+    let x = SVector::<f64, 4>::from([0.3, -0.4, 0.25, 0.0]);
+    let phi = plant.drift_jacobian(&x);
+    assert!((phi.row(0) - phi.row(2)).amax() < 1e-15, "{phi}");
+    assert!((phi[(3, 2)] - 1.0).abs() < 1e-15, "{phi}");
 }

@@ -15,6 +15,7 @@ mod cornering_fair;
 mod derivatives;
 mod engine_fuzz;
 mod engine_properties;
+mod error_variants;
 mod estimator;
 mod kinks;
 mod laps;

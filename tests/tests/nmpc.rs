@@ -90,10 +90,21 @@ fn bad_settings_and_states_are_typed_errors() {
     let plant = CartPole::default();
     let mut s = nmpc_settings(&cost);
     s.intervals = 0;
-    assert!(matches!(
-        Nmpc::new(plant, cost, s),
-        Err(FlopError::NonFiniteSetting { .. })
-    ));
+    // A finite count out of range is named with its value, not called non-finite
+    // (issue 37, item 8).
+    let e = Nmpc::new(plant, cost, s).expect_err("refused");
+    assert!(
+        matches!(e, FlopError::SettingOutOfRange { what, value, .. } if what.contains("intervals") && value == 0.0),
+        "{e}"
+    );
+    let mut s = nmpc_settings(&cost);
+    s.interval = -0.1;
+    let e = Nmpc::new(plant, cost, s).expect_err("refused");
+    assert!(
+        matches!(e, FlopError::SettingOutOfRange { value, .. } if value == -0.1),
+        "{e}"
+    );
+    assert!(!e.to_string().contains("non-finite"), "{e}");
     let mut s = nmpc_settings(&cost);
     s.interval = f64::NAN;
     assert!(matches!(
@@ -118,6 +129,28 @@ fn bad_settings_and_states_are_typed_errors() {
         Nmpc::new(plant, cost, s),
         Err(FlopError::NotSymmetric { .. })
     ));
+    // A plan no machine holds is refused before anything is allocated (issue 37, item 6:
+    // usize::MAX intervals aborted on the allocation).
+    for (intervals, substeps, memory, what) in [
+        (usize::MAX, 1, 7, "intervals"),
+        (100_001, 1, 7, "intervals"),
+        (10, usize::MAX, 7, "substeps"),
+        (10, 1, usize::MAX, "memory"),
+    ] {
+        let mut s = nmpc_settings(&cost);
+        (s.intervals, s.substeps, s.memory) = (intervals, substeps, memory);
+        let e = Nmpc::new(plant, cost, s).expect_err("refused");
+        assert!(
+            matches!(e, FlopError::SettingOutOfRange { what: w, .. } if w.ends_with(what)),
+            "{e}"
+        );
+    }
+    let mut s = nmpc_settings(&cost);
+    s.intervals = flop_runtime::nmpc::MAX_INTERVALS;
+    assert!(
+        Nmpc::new(plant, cost, s).is_ok(),
+        "the bound itself is allowed"
+    );
     let mut nmpc = Nmpc::new(plant, cost, nmpc_settings(&cost)).expect("nmpc");
     assert!(matches!(
         nmpc.control(&SVector::from([0.0, f64::NAN, 0.0, 0.0])),

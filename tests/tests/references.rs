@@ -158,8 +158,14 @@ fn waypoints_are_taken_on_arrival_and_never_again() {
     assert_eq!(at(0.0), (1.0, 0));
     assert_eq!(at(0.95), (3.0, 1), "arrived at the first (speed left out)");
     assert_eq!(at(1.0), (3.0, 1), "never back");
+    assert!(!waypoints.on_last());
+    let mut at = |p: f64| {
+        let (target, _) = waypoints.sample(0.0, &SVector::from([p, 5.0]));
+        (target[0], waypoints.index())
+    };
     assert_eq!(at(3.05), (-2.0, 2));
     assert_eq!(at(-2.0), (-2.0, 2), "the last is held");
+    assert!(waypoints.on_last());
     assert!(Waypoints::new(points, -1.0, SVector::zeros(), [false; 2]).is_err());
     assert!(Waypoints::<2, 0>::new([], 1.0, SVector::zeros(), [false; 2]).is_err());
 }
@@ -174,6 +180,27 @@ fn a_bezier_reference_is_consistent_and_followed() {
         SVector::from([3.0]),
         SVector::from([3.0]),
     ];
+    // A state named twice is refused, with the index (issue 37, item 7): the later
+    // target overwrote the earlier without a word.
+    for (positions, velocities, twice) in [
+        ([0, 0], None, 0.0),
+        ([0, 1], Some([2, 1]), 1.0),
+        ([0, 1], Some([2, 2]), 2.0),
+    ] {
+        let e = CubicBezier::<3, 2>::new(
+            [SVector::zeros(); 4],
+            0.0,
+            1.0,
+            SVector::zeros(),
+            positions,
+            velocities,
+        )
+        .expect_err("refused");
+        assert!(
+            matches!(e, flop_runtime::FlopError::SettingOutOfRange { value, .. } if value == twice),
+            "{e}"
+        );
+    }
     let mut curve = CubicBezier::new(control, 1.0, 4.0, SVector::zeros(), [0], Some([1])).unwrap();
     // Its rates are the derivatives of its values (central differences).
     for t in [1.2, 2.0, 3.3, 4.7] {

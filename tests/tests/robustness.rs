@@ -234,7 +234,10 @@ fn controllability_and_riccati_check_their_input() {
         controllability_rank(&a, &b, f64::NAN),
         Err(FlopError::NonFiniteSetting { .. })
     ));
-    assert!(controllability_rank(&a, &b, -1.0).is_err());
+    assert!(matches!(
+        controllability_rank(&a, &b, -1.0),
+        Err(FlopError::SettingOutOfRange { value, .. }) if value == -1.0
+    ));
     assert_eq!(controllability_rank(&a, &b, 1e-10).unwrap(), 2);
     assert_eq!(
         controllability_rank(

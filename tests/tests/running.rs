@@ -213,3 +213,78 @@ fn angle_states_are_measured_modulo_a_turn_by_the_law() {
         );
     }
 }
+
+/// The branches that roll back (issue 37, item 11): a parameter change that the target
+/// cannot survive (`set_params` applies the parameters, then fails to re-make the
+/// operating point), and a schedule whose next phase cannot be entered at the
+/// parameters now (`Schedule::advance` and `enter`). Each leaves the controller bit
+/// for bit as it was: its `Debug` text prints every f64 exactly, so equal texts are
+/// equal controllers.
+#[test]
+fn the_rollbacks_leave_the_controller_bit_identical() {
+    use flop_runtime::phases::{Phase, PhaseError, Schedule, Switch};
+    use flop_runtime::Controller;
+    // k0 = −k1 cos θ: no torque acts at the angle θ, and gravity pulls there.
+    let no_torque_at = |theta: f64| move |p: &mut LeverParams| p.k0 = -(p.k1 * f64::cos(theta));
+    let x = SVector::from([0.4, -0.2]);
+    let mut flop = FlopController::new(Lever::default(), Lever::default_cost()).unwrap();
+    let before_input = flop.control(&x).unwrap();
+    let before = format!("{flop:?}");
+    let e = flop.update_params(no_torque_at(1.0)).unwrap_err();
+    assert!(matches!(e, FlopError::TargetNotEquilibrium { .. }), "{e}");
+    assert_eq!(format!("{flop:?}"), before);
+    assert_eq!(flop.control(&x).unwrap(), before_input);
+
+    // A schedule from rest (θ = 0, held with no torque) to θ = 1 after 1 s.
+    let mut rest = Lever::default_cost();
+    rest.target = SVector::zeros();
+    let phases = || {
+        [
+            Phase::new("rest", rest).until(Switch::AtTime(1.0)),
+            Phase::new("hold", Lever::default_cost()),
+        ]
+    };
+    let mut schedule = Schedule::new(Lever::default(), phases()).unwrap();
+    schedule.control(0.0, &x).unwrap();
+    // At rest the change is harmless (θ = 0 needs no torque); at θ = 1 it is not.
+    schedule
+        .controller_mut()
+        .update_params(no_torque_at(1.0))
+        .unwrap();
+    let before = format!("{schedule:?}");
+    let e = schedule.control(1.5, &x).unwrap_err();
+    assert!(matches!(e, FlopError::TargetNotEquilibrium { .. }), "{e}");
+    assert_eq!(schedule.current(), 0);
+    assert_eq!(format!("{schedule:?}"), before);
+    // Set right again, the schedule goes on into the next phase.
+    schedule
+        .controller_mut()
+        .update_params(|p| *p = LeverParams::default())
+        .unwrap();
+    schedule.control(1.5, &x).unwrap();
+    assert_eq!(schedule.current(), 1);
+
+    // A phase whose own parameters cannot hold its target is refused when the schedule
+    // is built, with its index (`enter` restores the parameters it had applied).
+    let mut bad = LeverParams::default();
+    no_torque_at(1.0)(&mut bad);
+    let [first, second] = phases();
+    let e = Schedule::new(Lever::default(), [first, second.with_params(bad)]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PhaseError::Invalid {
+                index: 1,
+                name: "hold",
+                source: FlopError::TargetNotEquilibrium { .. }
+            }
+        ),
+        "{e}"
+    );
+    // And a schedule of no phase is `Empty`.
+    let none: [Phase<Lever, 2, 1>; 0] = [];
+    assert_eq!(
+        Schedule::new(Lever::default(), none).err(),
+        Some(PhaseError::Empty)
+    );
+}

@@ -44,6 +44,36 @@ fn a_sensor_reads_at_its_rate_late_by_its_latency() {
 }
 
 #[test]
+fn a_poll_costs_at_most_what_the_sensor_holds_whatever_its_time() {
+    // A first poll at t = 1e9 took 10¹¹ readings; at t = ∞ it never returned (issue
+    // 37, item 6). Now it takes the newest MAX_PENDING, and reads nothing at a time it
+    // cannot count.
+    let x = SVector::from([0.25, 0.0, 0.0, 0.0]);
+    let make = || Sensor::new(encoder(1e-9), 100.0, 1).unwrap();
+    let mut late = make();
+    let r = late.poll(1e9, &x, &no_rates()).expect("the newest reading");
+    assert!((r.taken_at - 1e9).abs() < 1e-6, "{}", r.taken_at);
+    assert!((r.value[0] - 0.25).abs() < 1e-6);
+    // It goes on at its rate from there.
+    let next = late
+        .poll(1e9 + 0.01, &x, &no_rates())
+        .expect("one period on");
+    assert!((next.taken_at - r.taken_at - 0.01).abs() < 1e-6);
+    for t in [f64::INFINITY, f64::NAN, 1e300, f64::MAX] {
+        assert!(make().poll(t, &x, &no_rates()).is_none(), "{t}");
+    }
+    // With a latency, the readings a late poll kept are delivered in order.
+    let mut delayed = make().with_latency(0.05).unwrap();
+    let first = delayed.poll(1e6, &x, &no_rates()).expect("due");
+    assert!(
+        (first.taken_at - (1e6 - 0.05)).abs() < 1e-6,
+        "{}",
+        first.taken_at
+    );
+    const { assert!(MAX_PENDING >= 6) };
+}
+
+#[test]
 fn bias_noise_and_resolution_are_what_was_asked_and_reproducible() {
     let x = SVector::from([0.25, 0.0, 0.0, 0.0]);
     let make = |seed| {
@@ -105,6 +135,13 @@ fn bad_sensor_settings_are_typed_errors() {
         Err(SensorError::BadLatency { .. })
     ));
     assert!(s.clone().with_latency(f64::NAN).is_err());
+    // At a rate so slow that 63 periods overflow, the bound is infinite: the latency
+    // must still be finite (issue 37, item 7).
+    let glacial = Sensor::new(encoder(0.1), 1e-307, 0).unwrap();
+    assert!(matches!(
+        glacial.with_latency(f64::INFINITY),
+        Err(SensorError::BadLatency { .. })
+    ));
     assert!(matches!(
         s.clone().with_bias(SVector::from([f64::NAN])),
         Err(SensorError::BadSetting { what: "bias", .. })
@@ -229,4 +266,68 @@ fn the_cart_pole_is_caught_through_two_encoders_and_an_estimator() {
     );
     assert!(apart < 0.2, "{apart}");
     assert!(error < 0.05, "{error}");
+}
+
+/// Limits that hold no input, and a gate that would reject every reading, are typed
+/// errors at the first step or reading, not silently no limits or every reading lost
+/// (issue 37, item 7).
+#[test]
+fn limits_that_hold_no_input_and_a_gate_below_zero_are_named() {
+    use flop_runtime::sensors::{Estimated, EstimatedError};
+    use flop_runtime::{Controller, EstimatorError};
+    let plant = CartPole::default();
+    let x = SVector::from([0.0, 0.2, 0.0, 0.0]);
+    let ekf = || Ekf::new(plant, x, SMatrix::identity(), SMatrix::identity() * 1e-3).unwrap();
+    let flop = FlopController::new(plant, CartPole::default_cost()).unwrap();
+    for (lower, upper) in [
+        (f64::NAN, f64::NAN),
+        (1.0, -1.0),
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    ] {
+        let mut c = Estimated::new(
+            flop.clone(),
+            ekf(),
+            |_, _: &SVector<f64, 4>, _: &Rates<4>, _: &mut Ekf<CartPole, 4, 1>| Ok(()),
+        )
+        .with_input_limits(SVector::from([lower]), SVector::from([upper]));
+        let before = *c.estimator().estimate();
+        assert!(
+            matches!(
+                c.control(0.0, &x),
+                Err(EstimatedError::InvalidInputLimits { index: 0, .. })
+            ),
+            "[{lower}, {upper}]"
+        );
+        assert_eq!(
+            *c.estimator().estimate(),
+            before,
+            "a refused step moves nothing"
+        );
+    }
+    let mut unbounded = Estimated::new(
+        flop.clone(),
+        ekf(),
+        |_, _: &SVector<f64, 4>, _: &Rates<4>, _: &mut Ekf<CartPole, 4, 1>| Ok(()),
+    )
+    .with_input_limits(
+        SVector::from([f64::NEG_INFINITY]),
+        SVector::from([f64::INFINITY]),
+    );
+    assert!(unbounded.control(0.0, &x).is_ok(), "±∞ is no limit");
+    let reading = encoder(0.01);
+    for gate in [f64::NAN, -1.0] {
+        let mut filter = ekf().with_gate(Some(gate));
+        let before = (*filter.estimate(), *filter.covariance());
+        assert!(
+            matches!(filter.update(&reading, &SVector::from([0.0])), Err(EstimatorError::BadGate(g)) if g.is_nan() || g == gate),
+            "{gate}"
+        );
+        assert_eq!((*filter.estimate(), *filter.covariance()), before);
+    }
+    let mut open = ekf().with_gate(Some(0.0));
+    assert!(matches!(
+        open.update(&reading, &SVector::from([1.0])),
+        Err(EstimatorError::Gated { .. })
+    ));
 }

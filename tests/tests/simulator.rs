@@ -210,11 +210,17 @@ fn bad_settings_and_failures_are_typed_errors() {
         simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_period).map_err(|f| f.error),
         Err(SimError::InvalidConfig(_))
     ));
-    let bad_step = SimConfig::new(1.0, 0.0);
-    assert!(matches!(
-        simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_step).map_err(|f| f.error),
-        Err(SimError::InvalidConfig(_))
-    ));
+    // A step ≤ 0 is named as the step, not blamed on the start time (issue 37, item 8).
+    for step in [0.0, -0.01, f64::NAN] {
+        let bad_step = SimConfig::new(1.0, step);
+        let e = simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_step)
+            .map_err(|f| f.error)
+            .expect_err("refused");
+        assert!(
+            matches!(&e, SimError::InvalidConfig(why) if why.contains("step") && !why.contains("start")),
+            "{e}"
+        );
+    }
     let bad_limits = SimConfig {
         u_min: SVector::from([1.0]),
         u_max: SVector::from([-1.0]),
@@ -224,6 +230,32 @@ fn bad_settings_and_failures_are_typed_errors() {
         simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &bad_limits).map_err(|f| f.error),
         Err(SimError::InvalidConfig(_))
     ));
+    // Limits that hold no finite input (issue 37, item 7): ±∞ is "no limit", but a
+    // floor of +∞ or a ceiling of −∞ clamped every input to an infinity.
+    for (lo, hi) in [
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    ] {
+        let infinite = SimConfig {
+            u_min: SVector::from([lo]),
+            u_max: SVector::from([hi]),
+            ..SimConfig::new(1.0, 0.01)
+        };
+        let e = simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &infinite)
+            .map_err(|f| f.error)
+            .expect_err("refused");
+        assert!(
+            matches!(e, SimError::InvalidConfig(why) if why.contains("no finite input")),
+            "{e}"
+        );
+    }
+    // No limit at all (−∞, +∞) is still accepted.
+    let unlimited = SimConfig {
+        u_min: SVector::from([f64::NEG_INFINITY]),
+        u_max: SVector::from([f64::INFINITY]),
+        ..SimConfig::new(1.0, 0.01)
+    };
+    assert!(simulate(&plant, &mut rec, x0, &cost, &SVector::zeros(), &unlimited).is_ok());
     assert!(matches!(
         simulate(
             &plant,

@@ -400,12 +400,21 @@ fn let_def(input: ParseStream) -> syn::Result<LetDef> {
                 content.parse::<Token![_]>()?;
                 names.push(None);
             } else {
-                names.push(Some(content.parse::<Ident>().map_err(|e| {
+                let name = content.parse::<Ident>().map_err(|e| {
                     syn::Error::new(
                         e.span(),
                         "a tuple `let` binds names or `_`, as in `let (fx, fy, _) = rotate(..);`",
                     )
-                })?));
+                })?;
+                // Rust's own `let (a, a)` is an error too; here the later part won
+                // without a word.
+                if names.iter().flatten().any(|n: &Ident| *n == name) {
+                    return Err(syn::Error::new(
+                        name.span(),
+                        format!("`{name}` is bound twice in this `let`; give each part its own name, or `_` for a part you do not use"),
+                    ));
+                }
+                names.push(Some(name));
             }
             if content.is_empty() {
                 break;
@@ -473,8 +482,60 @@ impl Parse for Invocation {
             };
             return Err(syn::Error::new(Span::call_site(), message));
         }
+        check_item_names(&invocation)?;
         Ok(invocation)
     }
+}
+
+/// The items an invocation defines must have distinct names: two plants of one name,
+/// or a `shared` block named as a plant or as one of a plant's generated items
+/// (`AParams`, `AStates`, `AInputs`, `a_equations`), gave a dozen rustc errors about
+/// conflicting definitions inside the expansion (issue 37, item 9). The error points
+/// at the later name and says which item holds it first.
+fn check_item_names(invocation: &Invocation) -> syn::Result<()> {
+    // (name, what defines it) for every plant's items so far, in order; the shared
+    // block's name is checked against them all at the end, at its own token.
+    let mut taken: Vec<(String, String)> = Vec::new();
+    for plant in &invocation.plants {
+        let generated = crate::emit::generated_items(&plant.name);
+        for (name, what) in &generated {
+            if let Some((_, first)) = taken.iter().find(|(taken, _)| taken == name) {
+                let message = if plant.name == name {
+                    format!(
+                        "`{name}` is already the name of {first} in this `plant!`; give each plant a name of its own"
+                    )
+                } else {
+                    format!(
+                        "`{name}` is {what} that `plant!` generates for `{}`, and {first} is named `{name}` already; rename one of them",
+                        plant.name
+                    )
+                };
+                return Err(syn::Error::new(plant.name.span(), message));
+            }
+        }
+        for (name, what) in generated {
+            let holder = if plant.name == name {
+                format!("the plant `{name}`")
+            } else {
+                format!("{what} of the plant `{}`", plant.name)
+            };
+            taken.push((name, holder));
+        }
+    }
+    // A shared block named after a later plant's item: point at the shared name.
+    if let Some(shared) = &invocation.shared {
+        let name = shared.name.to_string();
+        if let Some((_, holder)) = taken.iter().find(|(n, _)| *n == name) {
+            return Err(syn::Error::new(
+                shared.name.span(),
+                format!(
+                    "the `shared` block becomes a module `{name}`, and `{name}` is already {holder}; name the block otherwise, as in `shared {}_shared {{ .. }}`",
+                    crate::emit::snake_case(&name)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// `shared NAME { params { .. } fn .. }`, after its attributes and visibility.

@@ -330,8 +330,9 @@ operators! {
     Powf {
         name: "powf", callable: true, commutative: false, value: f64::powf,
         form: Form::Method,
-        kink: Some("a = 0 with an exponent that varies: b a^(b−1) da, the limit for b > 0 \
-                    (a^b ln a → 0); with a constant exponent the rule is b a^(b−1) da everywhere"),
+        kink: Some("a = 0: b a^(b−1) da, and 0 where da = 0 there (as sqrt: \
+                    `(x*x + y*y).powf(0.5)` at the origin); with an exponent that varies, \
+                    the limit for b > 0 (a^b ln a → 0)"),
         tangent: |g, a, b, this, da, db| {
             // d(a^b) = b a^(b−1) da for constant b; valid for a ≤ 0 too.
             let constant_exponent = |g: &mut dyn Build| {
@@ -341,8 +342,26 @@ operators! {
                 let f = g.mul(b, p);
                 g.mul(f, da)
             };
-            if g.as_const(db) == Some(0.0) {
-                return constant_exponent(g);
+            // At a = 0 an exponent in (0, 1) makes a^(b−1) infinite, and ∞ · 0 is NaN
+            // where da = 0 there: 0 instead, sqrt's rule (issue 37, item 9).
+            let zero_where_da_is = |g: &mut dyn Build, q| {
+                let zero = g.constant(0.0);
+                let size = g.unary(Unary::Abs, da);
+                g.select(Cmp::Gt, size, zero, q, zero)
+            };
+            // (Below 0 the value itself is infinite at a = 0: nothing to mend.)
+            match (g.as_const(db), g.as_const(b)) {
+                (Some(_), Some(0.0)) => return g.constant(0.0),
+                (Some(_), Some(exponent)) if !(exponent > 0.0 && exponent < 1.0) => {
+                    return constant_exponent(g)
+                }
+                (Some(0.0), _) => {
+                    let q = constant_exponent(g);
+                    let at_zero = zero_where_da_is(g, q);
+                    let zero = g.constant(0.0);
+                    return g.select(Cmp::Gt, a, zero, q, at_zero);
+                }
+                _ => {}
             }
             // d(a^b) = a^b (b da / a + ln a db) for a > 0; at a = 0 (0/0 and 0·ln 0)
             // its limit for b > 0, b a^(b−1) da.
@@ -353,6 +372,7 @@ operators! {
             let s = g.add(q, r);
             let general = g.mul(this, s);
             let at_zero = constant_exponent(g);
+            let at_zero = zero_where_da_is(g, at_zero);
             let zero = g.constant(0.0);
             g.select(Cmp::Gt, a, zero, general, at_zero)
         },

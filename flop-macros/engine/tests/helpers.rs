@@ -159,6 +159,16 @@ fn misuse_of_helpers_and_tuples_says_what_to_write() {
         errors(src),
         ["this `let` binds 3 names and its value has 2; bind one name (or `_`) per value"]
     );
+    // `let (a, a)` bound the last part without a word (issue 37, item 7).
+    let src = "P { state { x } input { u } fn two(a) = (a, 2.0 * a); dynamics { let (a, a) = two(x); der(x) = a + u; } \
+               cost { Q = diag(1.0); R = diag(1.0); dtau = 0.1; } }";
+    assert_eq!(
+        errors(src),
+        ["`a` is bound twice in this `let`; give each part its own name, or `_` for a part you do not use"]
+    );
+    let src = "P { state { x } input { u } fn three(a) = (a, a, a); dynamics { let (_, a, _) = three(x); der(x) = a + u; } \
+               cost { Q = diag(1.0); R = diag(1.0); dtau = 0.1; } }";
+    assert!(errors(src).is_empty(), "`_` may come twice");
 }
 
 #[test]
@@ -255,6 +265,59 @@ fn a_shared_block_is_misused_only_with_a_clear_message() {
          Q2 { state { x } input { u } dynamics { der(x) = bad(x) + u; } cost { Q = diag(1.0); R = diag(1.0); dtau = 0.1; } }",
     );
     assert_eq!(errs.len(), 1, "{errs:?}");
+}
+
+/// The message of an invocation's parse error and the column (0-based) it points at.
+fn parse_error_at(src: &str) -> (String, usize) {
+    let e = syn::parse_str::<flop_engine::ast::Invocation>(src)
+        .err()
+        .expect("refused");
+    (e.to_string(), e.span().start().column)
+}
+
+#[test]
+fn items_of_one_name_are_refused_at_the_later_name() {
+    // Issue 37, item 9: these gave a dozen rustc errors about conflicting definitions
+    // inside the expansion; each now points at the user's token.
+    let body = "{ state { x } input { u } dynamics { der(x) = u; } cost { Q = diag(1.0); R = diag(1.0); dtau = 0.1; } }";
+    let two = format!("A {body} A {body}");
+    let (message, column) = parse_error_at(&two);
+    assert_eq!(column, two.rfind(" A ").unwrap() + 1, "{message}");
+    assert!(
+        message.starts_with("`A` is already the name of the plant `A`"),
+        "{message}"
+    );
+    let params = format!("A {body} AParams {body}");
+    let (message, column) = parse_error_at(&params);
+    assert_eq!(column, params.find("AParams").unwrap(), "{message}");
+    assert!(
+        message.contains("the parameters struct of the plant `A`"),
+        "{message}"
+    );
+    for (shared, holds) in [
+        ("A", "the plant `A`"),
+        (
+            "a_equations",
+            "the module of the equations of the plant `A`",
+        ),
+        ("AParams", "the parameters struct of the plant `A`"),
+        ("AStates", "the struct of state names of the plant `A`"),
+    ] {
+        let src = format!("shared {shared} {{ params {{ k: 1.0 }} }} A {body}");
+        let (message, column) = parse_error_at(&src);
+        assert_eq!(column, "shared ".len(), "{message}");
+        assert!(
+            message.starts_with(&format!(
+                "the `shared` block becomes a module `{shared}`, and `{shared}` is already {holds}"
+            )),
+            "{message}"
+        );
+    }
+    // Distinct names pass, and the expansion has no error.
+    let (_, errs) = expand(&format!(
+        "shared tyre {{ params {{ k: 1.0 }} }} A {body} B {body}"
+    ));
+    assert!(errs.is_empty(), "{errs:?}");
 }
 
 #[test]

@@ -132,17 +132,18 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// limit is a magnitude, such as a force of any direction up to a strength (the MRI
     /// coils' gradient force). Applied before the box of
     /// [`set_input_limits`](Self::set_input_limits), if both are set. The radius must be
-    /// finite and ≥ 0, else `NonFiniteSetting`.
+    /// finite (else `NonFiniteSetting`) and ≥ 0 (else `SettingOutOfRange`).
     pub fn set_input_norm_limit(
         &mut self,
         inputs: [bool; M],
         radius: f64,
     ) -> Result<(), FlopError> {
-        if !(radius.is_finite() && radius >= 0.0) {
-            return Err(FlopError::NonFiniteSetting {
-                what: "the input norm limit (a finite radius ≥ 0)",
-            });
-        }
+        crate::validate::check_scalar(
+            radius,
+            "the input norm limit's radius",
+            "it must be ≥ 0",
+            |r| r >= 0.0,
+        )?;
         self.input_norm_limit = Some((inputs, radius));
         Ok(())
     }

@@ -88,14 +88,16 @@ impl<const M: usize> SimConfig<M> {
     /// multiple of the step.
     pub(super) fn steps_per_period<E>(&self) -> Result<usize, SimError<E>> {
         let ok = |v: f64| v.is_finite() && v > 0.0;
-        if !(self.start.is_finite() && self.start + self.step > self.start) {
-            return Err(SimError::InvalidConfig(
-                "the start time must be finite, and small enough that one step moves the clock",
-            ));
-        }
+        // The step first: a step ≤ 0 does not move the clock either, and the start
+        // time is not to blame for it.
         if !ok(self.horizon) || !ok(self.step) || !ok(self.control_period) {
             return Err(SimError::InvalidConfig(
                 "horizon, step and control period must be finite and > 0",
+            ));
+        }
+        if !(self.start.is_finite() && self.start + self.step > self.start) {
+            return Err(SimError::InvalidConfig(
+                "the start time must be finite, and small enough that one step moves the clock",
             ));
         }
         if self.step > self.horizon {
@@ -123,6 +125,15 @@ impl<const M: usize> SimConfig<M> {
             .any(|(lo, hi)| !(lo <= hi))
         {
             return Err(SimError::InvalidConfig("every u_min must be ≤ its u_max"));
+        }
+        // ±∞ is no limit; a u_min of +∞ or a u_max of −∞ clamps every input to an
+        // infinity, which no plant can take.
+        if self.u_min.iter().any(|&lo| lo == f64::INFINITY)
+            || self.u_max.iter().any(|&hi| hi == f64::NEG_INFINITY)
+        {
+            return Err(SimError::InvalidConfig(
+                "a u_min of +∞ or a u_max of −∞ holds no finite input; use ±∞ for no limit",
+            ));
         }
         Ok(k as usize)
     }

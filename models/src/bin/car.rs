@@ -5,6 +5,7 @@
 //!
 //! Usage: `car [--out DIR]` (default `out/car`; `car --help` says what it prints and writes).
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -384,7 +385,8 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // Not eprintln!, which panics (exit 101) on a full or closed stderr.
+            let _ = writeln!(std::io::stderr(), "error: {e}");
             ExitCode::FAILURE
         }
     }

@@ -77,16 +77,26 @@ fn quaternion_partials(roll: f64, pitch: f64, yaw: f64) -> [[f64; 4]; 3] {
 
 /// The pair in the Euler-angle formulation at the Euler-angle state `e` (whose rates
 /// must be zero, where the change of coordinates is exact) and the force `u`.
-/// `NonFiniteSetting` for non-zero rates or a pitch of ±90° (where the Euler angles are
-/// singular).
+/// `SettingOutOfRange` for non-zero rates or a pitch of ±90° (where the Euler angles
+/// are singular), with the largest rate or the pitch.
 pub fn euler_pair(
     plant: &MicroRobot,
     e: &SVector<f64, EULER_STATES>,
     u: &SVector<f64, M>,
 ) -> Result<Linearised<EULER_STATES>, FlopError> {
-    if e.fixed_rows::<3>(9).amax() != 0.0 || e[4].cos().abs() < 1e-6 {
-        return Err(FlopError::NonFiniteSetting {
-            what: "the Euler-angle linearisation point (rates zero, pitch off ±90°)",
+    let rate = e.fixed_rows::<3>(9).amax();
+    if rate != 0.0 {
+        return Err(FlopError::SettingOutOfRange {
+            what: "the largest angular rate of the Euler-angle linearisation point",
+            value: rate,
+            allowed: "the rates must be zero, where the change of coordinates is exact",
+        });
+    }
+    if !(e[4].cos().abs() >= 1e-6) {
+        return Err(FlopError::SettingOutOfRange {
+            what: "the pitch of the Euler-angle linearisation point",
+            value: e[4],
+            allowed: "it must be off ±90°, where the Euler angles are singular",
         });
     }
     let partials = quaternion_partials(e[3], e[4], e[5]);

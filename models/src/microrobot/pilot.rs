@@ -67,21 +67,35 @@ impl Tuning {
         positive("dtau", self.dtau)
     }
 
-    /// `NonFiniteSetting` unless every weight is finite and ≥ 0, R and Δτ > 0.
+    /// `NonFiniteSetting` for a non-finite weight, `SettingOutOfRange` (naming it)
+    /// unless every weight is ≥ 0 and R and Δτ are > 0.
     pub fn check(&self) -> Result<(), FlopError> {
-        let weights = [self.position, self.velocity, self.direction];
-        let sound = weights.iter().all(|w| w.is_finite() && *w >= 0.0)
-            && self.force.is_finite()
-            && self.force > 0.0
-            && self.dtau.is_finite()
-            && self.dtau > 0.0;
-        if sound {
-            Ok(())
-        } else {
-            Err(FlopError::NonFiniteSetting {
-                what: "the micro-robot's tuning (weights finite and ≥ 0, force and dtau > 0)",
-            })
+        // (value, what, whether 0 itself is allowed)
+        let settings = [
+            (self.position, "the micro-robot's position weight", true),
+            (self.velocity, "the micro-robot's velocity weight", true),
+            (self.direction, "the micro-robot's direction weight", true),
+            (self.force, "the micro-robot's force weight R", false),
+            (self.dtau, "the micro-robot's dtau", false),
+        ];
+        for (value, what, zero_allowed) in settings {
+            if !value.is_finite() {
+                return Err(FlopError::NonFiniteSetting { what });
+            }
+            let (ok, allowed) = if zero_allowed {
+                (value >= 0.0, "it must be ≥ 0")
+            } else {
+                (value > 0.0, "it must be > 0")
+            };
+            if !ok {
+                return Err(FlopError::SettingOutOfRange {
+                    what,
+                    value,
+                    allowed,
+                });
+            }
         }
+        Ok(())
     }
 }
 

@@ -237,7 +237,13 @@ fn report(label: &str, mission: &Mission, flight: &Flight) {
         "no ships".to_string()
     } else {
         let c: Vec<String> = flight.clearance.iter().map(|c| fixed(*c, 1)).collect();
-        format!("{} m", c.join(" / "))
+        // A clearance is measured until the arrival: one still infinite was never
+        // measured (a start within the arrival radius), and is not a result.
+        if flight.clearance.iter().all(|c| c.is_finite()) {
+            format!("{} m", c.join(" / "))
+        } else {
+            "not measured (arrived at the start)".to_string()
+        }
     };
     let traj = &flight.trajectory;
     let n = until_arrival(flight);

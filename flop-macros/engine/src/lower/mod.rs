@@ -12,6 +12,7 @@
 //! `text` (source text for the generated doc comments).
 
 mod actuators;
+mod angles;
 mod cost;
 mod dynamics;
 mod expr;
@@ -237,6 +238,7 @@ pub fn lower(def: PlantDef, shared: Option<&SharedDef>, cx: &mut Ctxt) -> Option
         return None;
     }
 
+    let before = lw.cx.count();
     let dynamics::Equations {
         f,
         equations,
@@ -244,6 +246,9 @@ pub fn lower(def: PlantDef, shared: Option<&SharedDef>, cx: &mut Ctxt) -> Option
     } = dynamics::lower_dynamics(
         &mut lw, &def, &declared, &states, &inputs, &params, &actuators,
     );
+    if lw.cx.count() == before {
+        angles::check_periodic(&mut lw, &f, &equation_spans, &states, &angle_states);
+    }
 
     let (n, m) = (states.len(), inputs.len());
     let cost = match &def.cost {
@@ -404,6 +409,68 @@ mod tests {
             code.contains("const ANGLE_STATES : [bool ; 4] = [false , true , false , false] ;"),
             "{code}"
         );
+    }
+
+    /// The errors of a pendulum-like plant with the angle `theta` and the equation
+    /// `der(omega) = <rate>`, with the text each error covers.
+    fn angle_errors(rate: &str, penalty: &str) -> Vec<(String, String)> {
+        let src = format!(
+            "P {{ params {{ phi: 0.3 }} state {{ theta: angle, omega }} input {{ u }} \
+             dynamics {{ der(theta) = omega; der(omega) = {rate}; }} \
+             cost {{ Q = diag(1.0, 1.0); R = diag(1.0); dtau = 0.1; {penalty} }} }}"
+        );
+        match crate::analyse(src.parse().unwrap()) {
+            Ok(_) => Vec::new(),
+            Err((errors, _)) => errors
+                .iter()
+                .map(|e| {
+                    let (a, b) = (e.span().start().column, e.span().end().column);
+                    (e.to_string(), src[a..b].to_string())
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn an_angle_used_other_than_periodically_in_the_dynamics_is_refused_at_the_term() {
+        // Issue 37, item 5: the runtime's wrap changed these rates without a word.
+        for (rate, term) in [
+            ("-theta + u", "-theta + u"),
+            ("theta * theta + u", "theta * theta"),
+            ("(theta * 0.5).sin() + u", "theta * 0.5"),
+            (
+                "u + if theta > 0.0 { 1.0 } else { -1.0 }",
+                "if theta > 0.0 { 1.0 } else { -1.0 }",
+            ),
+            (
+                "theta.sin() + (theta + phi).powi(2) * u",
+                "(theta + phi).powi(2)",
+            ),
+            ("omega.atan2(theta) + u", "omega.atan2(theta)"),
+        ] {
+            let found = angle_errors(rate, "");
+            assert_eq!(found.len(), 1, "{rate}: {found:?}");
+            let (message, covered) = &found[0];
+            assert!(
+                message.starts_with("`theta` is an angle state (`theta: angle`)"),
+                "{rate}: {message}"
+            );
+            assert_eq!(covered, term, "{rate}: {message}");
+        }
+        // Periodic uses pass: whole multiples and shifts inside sin, cos and tan, and
+        // anything built from periodic parts.
+        for rate in [
+            "-9.81 * theta.sin() + u",
+            "(2.0 * theta - phi).cos() * omega + (theta + omega).sin() + u",
+            "(-theta).tan().atan() + theta.sin().atan2(theta.cos()) + u",
+            "u + if theta.cos() > 0.0 { 1.0 } else { -1.0 }",
+            "omega * omega + u",
+        ] {
+            assert!(angle_errors(rate, "").is_empty(), "{rate}");
+        }
+        // A penalty is evaluated on the turn centred on the target, by definition (the
+        // cart-pole's swing-up potential): it is not checked.
+        assert!(angle_errors("theta.sin() + u", "penalty = theta * theta;").is_empty());
     }
 
     #[test]
