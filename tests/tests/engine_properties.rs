@@ -216,7 +216,7 @@ fn note<D: DualNum<Primitive = f64> + Copy + Magnitude>(v: D) -> D {
 
 /// num-dual's value of unary operator `name`, with f64 semantics at the kinks; `None`
 /// for an operator this test has no oracle for.
-fn unary_oracle<D: DualNum<Primitive = f64> + Copy>(name: &str, a: D) -> Option<D> {
+pub(crate) fn unary_oracle<D: DualNum<Primitive = f64> + Copy>(name: &str, a: D) -> Option<D> {
     Some(match name {
         "neg" => -a,
         "sin" => a.sin(),
@@ -249,7 +249,11 @@ fn unary_oracle<D: DualNum<Primitive = f64> + Copy>(name: &str, a: D) -> Option<
 
 /// num-dual's value of binary operator `name`; `None` for an operator this test has
 /// no oracle for.
-fn binary_oracle<D: DualNum<Primitive = f64> + Copy>(name: &str, a: D, b: D) -> Option<D> {
+pub(crate) fn binary_oracle<D: DualNum<Primitive = f64> + Copy>(
+    name: &str,
+    a: D,
+    b: D,
+) -> Option<D> {
     Some(match name {
         "add" => a + b,
         "sub" => a - b,

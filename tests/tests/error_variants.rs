@@ -253,3 +253,29 @@ fn a_riccati_solution_that_stays_inaccurate_is_refused_with_its_residual() {
         solved.relative_residual
     );
 }
+
+plant! {
+    /// An unstable rate with a heavy weight: at a state of 1e300 the costate overflows.
+    pub Heavy {
+        state { x }
+        input { u }
+        dynamics { der(x) = x + u; }
+        cost { Q = diag(1e10); R = diag(1.0); dtau = 0.5; }
+    }
+}
+
+#[test]
+fn a_law_whose_input_overflows_is_non_finite_output() {
+    let mut flop = FlopController::new(Heavy::default(), Heavy::default_cost()).unwrap();
+    let before = *flop.last_input();
+    assert_eq!(
+        flop.control(&SVector::from([1e300])),
+        Err(FlopError::NonFiniteOutput)
+    );
+    assert_eq!(
+        *flop.last_input(),
+        before,
+        "the overflowed input is not kept"
+    );
+    assert!(flop.control(&SVector::from([1.0])).is_ok());
+}

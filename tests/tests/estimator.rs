@@ -407,6 +407,17 @@ fn the_car_is_estimated_from_its_sensors_against_the_true_state() {
     assert!(rms[0] < 0.2 && rms[1] < 0.2, "{table:?}");
     assert!(rms[2] < 5e-3, "{table:?}");
     assert!(rms[3] < 0.05 && rms[4] < 0.05, "{table:?}");
-    assert!(rms[5] < 5e-3 && rms[8] < 2e-3, "{table:?}");
-    assert!(mean_gps_nis < 6.0, "{mean_gps_nis}");
+    // The yaw rate and the steering angle are read directly: the filter must do better
+    // than the reading alone (σ = 5e-3 and 2e-3; issue 37, item 14: the bounds were the
+    // raw noise, which echoing the reading meets). Measured 0.55 and 0.27 of it.
+    assert!(rms[5] < 0.8 * 5e-3, "{table:?}");
+    assert!(rms[8] < 0.5 * 2e-3, "{table:?}");
+    // A consistent filter's GPS NIS is χ² with 2 degrees of freedom: mean 2, and the
+    // mean of ~50 readings within ±3.5 σ (σ = 2/√50 ≈ 0.28) of it, from both sides (an
+    // over-cautious filter's NIS is small). Measured 1.99.
+    assert!(gps_nis.1 >= 40, "{} GPS readings", gps_nis.1);
+    assert!(
+        (1.0..3.0).contains(&mean_gps_nis),
+        "mean GPS NIS {mean_gps_nis}"
+    );
 }

@@ -42,10 +42,13 @@ fn the_hairpin_optimum_stays_on_the_track_and_beats_the_start() {
 }
 
 #[test]
-fn a_short_search_does_not_lose_ground_and_returns_a_plan_on_the_track() {
+fn a_short_search_finds_time_and_returns_a_plan_on_the_track() {
     let found = optimise_hairpin(&LAP_TUNING, HAIRPIN_START_PLAN, 6).unwrap();
     println!("{found:?}");
-    assert!(found.best.1 <= found.start.1, "{found:?}");
+    // `best <= start` holds by construction; the search must also find time: at least
+    // 0.1 s on the thesis's start plan in 6 rounds (issue 37, item 14; measured 0.47 s,
+    // 25.733 → 25.259 s).
+    assert!(found.best.1 < found.start.1 - 0.1, "{found:?}");
     assert!(found.evaluations > 6);
     let run = hairpin_run(&LAP_TUNING, &found.best.0).unwrap();
     assert!(run.stayed_on_track());

@@ -250,3 +250,98 @@ fn a_bezier_reference_is_consistent_and_followed() {
     assert!(tracking.last_residual < 1e-12);
     assert!((traj.x.last().unwrap()[0] - 3.0).abs() < 1e-3);
 }
+
+/// The curve's interior against de Casteljau's construction (repeated linear
+/// interpolation of the control points, an independent evaluation: issue 37, item 13),
+/// in three coordinates: its points, and its velocity and acceleration targets from the
+/// same construction on the differences of the control points (the hodographs).
+#[test]
+fn bezier_points_and_rates_match_de_casteljau() {
+    type P = SVector<f64, 3>;
+    fn casteljau(points: &[P], s: f64) -> P {
+        let mut level: Vec<P> = points.to_vec();
+        while level.len() > 1 {
+            level = level
+                .windows(2)
+                .map(|w| w[0] * (1.0 - s) + w[1] * s)
+                .collect();
+        }
+        level[0]
+    }
+    let control = [
+        P::new(0.0, 1.0, -2.0),
+        P::new(4.0, -3.0, 0.5),
+        P::new(-1.0, 2.5, 3.0),
+        P::new(2.0, 0.0, -1.0),
+    ];
+    let (start, duration) = (0.5, 2.5);
+    let first: Vec<P> = control.windows(2).map(|w| (w[1] - w[0]) * 3.0).collect();
+    let second: Vec<P> = first.windows(2).map(|w| (w[1] - w[0]) * 2.0).collect();
+    // States: 3 positions (0, 1, 2) and their 3 velocities (3, 4, 5).
+    let mut curve = CubicBezier::<6, 3>::new(
+        control,
+        start,
+        duration,
+        SVector::zeros(),
+        [0, 1, 2],
+        Some([3, 4, 5]),
+    )
+    .unwrap();
+    for k in 1..40 {
+        let s = k as f64 / 40.0;
+        let (target, rate) = curve.sample(start + s * duration, &SVector::zeros());
+        let point = casteljau(&control, s);
+        let velocity = casteljau(&first, s) / duration;
+        let acceleration = casteljau(&second, s) / (duration * duration);
+        for i in 0..3 {
+            assert!(
+                (target[i] - point[i]).abs() < 1e-13,
+                "s = {s}: {target} against {point}"
+            );
+            assert!((target[3 + i] - velocity[i]).abs() < 1e-13, "s = {s}");
+            assert!((rate[i] - velocity[i]).abs() < 1e-13, "s = {s}");
+            assert!((rate[3 + i] - acceleration[i]).abs() < 1e-13, "s = {s}");
+        }
+    }
+}
+
+/// Arrival at a waypoint and `Switch::Near` on an angle state are measured modulo a
+/// turn, across the seam at ±π, and only for angle states (issue 37, item 13): the
+/// distance is checked against the wrapped difference written out here.
+#[test]
+fn arrival_on_an_angle_state_is_measured_across_the_seam() {
+    use crate::common::lever::{Lever, LeverParams};
+    use flop_runtime::phases::Switch;
+    use std::f64::consts::PI;
+    let target = SVector::from([PI - 0.05, 0.0]);
+    // 0.08 rad past the seam from the target, the other way round: 2π − 0.08 apart
+    // as numbers.
+    let x = SVector::from([-PI + 0.03, 0.0]);
+    let wrapped = (x[0] - target[0] + PI).rem_euclid(2.0 * PI) - PI;
+    assert!((wrapped - 0.08).abs() < 1e-12, "{wrapped}");
+    let weights = SVector::from([1.0, 0.0]);
+    for (radius, arrives) in [(0.1, true), (0.07, false)] {
+        let near = Switch::<Lever, 2>::Near { radius, weights };
+        let params = LeverParams::default();
+        assert_eq!(
+            near.holds(0.0, &x, &target, &params, &Lever::ANGLE_STATES),
+            arrives,
+            "radius {radius}"
+        );
+        // Not an angle: the numbers are 2π − 0.08 apart.
+        assert!(!near.holds(0.0, &x, &target, &params, &[false, false]));
+        let mut waypoints = Waypoints::new(
+            [target, SVector::zeros()],
+            radius,
+            weights,
+            Lever::ANGLE_STATES,
+        )
+        .unwrap();
+        waypoints.sample(0.0, &x);
+        assert_eq!(waypoints.index(), usize::from(arrives), "radius {radius}");
+        let mut plain =
+            Waypoints::new([target, SVector::zeros()], radius, weights, [false; 2]).unwrap();
+        plain.sample(0.0, &x);
+        assert_eq!(plain.index(), 0);
+    }
+}

@@ -55,10 +55,20 @@ fn the_re_linearised_controller_steps_the_13_state_body() {
     );
     let u_rest = flop.control(&at_rest).expect("a finite input at rest");
     assert!(u_rest.iter().all(|v| v.is_finite()));
+    // At rest 1 cm behind the target it pushes towards it, and not sideways: nothing
+    // is off the x-z plane (issue 37, item 14: this was checked for finiteness only).
+    assert!(u_rest[0] > 0.0, "pushes towards +x at rest: {u_rest:?}");
+    assert!(
+        u_rest[1].abs() <= 1e-9 * u_rest.amax(),
+        "no sideways push at rest: {u_rest:?}"
+    );
     flop.reset();
     let u = flop.control(&x).expect("a finite input");
     assert!(u.iter().all(|v| v.is_finite()));
     assert!(u[0] > 0.0, "pushes towards +x: {u:?}");
+    // Already moving towards the target, it pushes less than at rest (the velocity's
+    // weight damps the approach).
+    assert!(u[0] < u_rest[0], "{u:?} moving against {u_rest:?} at rest");
     // The input Jacobian of the re-linearisation is non-zero here: the body
     // turns the world force with its attitude.
     assert!(plant.input_jacobian(&x, &u).amax() > 0.0);

@@ -5,7 +5,7 @@
 //! refused.
 
 use flop_runtime::SVector;
-use models::rocket::landing::{base_altitude, Touchdown, LIMITS};
+use models::rocket::landing::{base_altitude, LandingError, Touchdown, LIMITS};
 use models::rocket::mission::{
     fly, Aiming, Mission, MissionResult, CUT_OFF_FASTEST, CUT_OFF_SLOWEST, FLIP_TOLERANCE, PHASES,
     SETTLED_RATE,
@@ -249,38 +249,67 @@ fn a_phase_passed_through_is_reported_entered() {
 #[test]
 fn bad_missions_are_refused() {
     let bad = [
-        Mission {
-            altitude: f64::NAN,
-            ..Mission::nominal()
-        },
-        Mission {
-            altitude: 1.0e6,
-            ..Mission::nominal()
-        },
-        Mission {
-            entry_altitude: 10.0e3,
-            ..Mission::nominal()
-        },
-        Mission {
-            horizon: 1.0e9,
-            ..Mission::nominal()
-        },
-        Mission {
-            fuel: -1.0,
-            ..Mission::nominal()
-        },
-        Mission {
-            entry_speed: 5.0,
-            ..Mission::nominal()
-        },
-        Mission {
-            wind: (50.0, 0.0),
-            ..Mission::nominal()
-        },
+        (
+            "altitude",
+            Mission {
+                altitude: f64::NAN,
+                ..Mission::nominal()
+            },
+        ),
+        (
+            "altitude",
+            Mission {
+                altitude: 1.0e6,
+                ..Mission::nominal()
+            },
+        ),
+        (
+            "entry_altitude",
+            Mission {
+                entry_altitude: 10.0e3,
+                ..Mission::nominal()
+            },
+        ),
+        (
+            "horizon",
+            Mission {
+                horizon: 1.0e9,
+                ..Mission::nominal()
+            },
+        ),
+        (
+            "fuel",
+            Mission {
+                fuel: -1.0,
+                ..Mission::nominal()
+            },
+        ),
+        (
+            "entry_speed",
+            Mission {
+                entry_speed: 5.0,
+                ..Mission::nominal()
+            },
+        ),
+        (
+            "wind",
+            Mission {
+                wind: (50.0, 0.0),
+                ..Mission::nominal()
+            },
+        ),
     ];
-    for mission in bad {
-        let refused = fly(&mission).unwrap_err();
-        assert!(!refused.to_string().is_empty());
+    // Each is refused by its own key, with the value found (issue 37, item 14: any
+    // error at all passed here).
+    for (key, mission) in bad {
+        match fly(&mission) {
+            Err(LandingError::Setting(e)) => {
+                assert_eq!(e.key, key, "{e}");
+                assert!(e.message.contains("found"), "{e}");
+                assert!(e.to_string().starts_with(&format!("`{key}`")), "{e}");
+            }
+            other => panic!("{key}: expected a refused setting, got {other:?}"),
+        }
     }
     let mut tuned = Mission::nominal();
     tuned.tuning.dtau = 0.0;

@@ -736,6 +736,71 @@ mod tests {
         assert_eq!(g.eval(&[by_half], &env)[0], 0.7 / 0.5);
     }
 
+    /// The distance in units in the last place between two finite f64 of one sign.
+    fn ulps(a: f64, b: f64) -> u64 {
+        assert_eq!(a.is_sign_negative(), b.is_sign_negative(), "{a} {b}");
+        a.to_bits().abs_diff(b.to_bits())
+    }
+
+    /// The folded product rounds once where the written one rounds twice: within 2 ulp
+    /// of it (the claim of `fold_constant_product`), checked at 2 ulp over exact
+    /// constant products and quotients and a spread of x (issue 37, item 13).
+    #[test]
+    fn folded_products_are_within_two_ulp_of_the_written_ones() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let (mut folded_count, mut worst) = (0, 0);
+        for _ in 0..20_000 {
+            // Constants whose product and quotient are exact: few-bit mantissas,
+            // powers of two apart.
+            let c1 = ((next() % 63) as f64 - 31.0) * 2f64.powi((next() % 9) as i32 - 4);
+            let c2 = ((next() % 15) as f64 + 1.0) * 2f64.powi((next() % 9) as i32 - 4);
+            if c1 == 0.0 || c1.abs() == 1.0 {
+                continue;
+            }
+            let x = f64::from_bits(0x3FF0_0000_0000_0000 | (next() >> 12))
+                * 2f64.powi((next() % 61) as i32 - 30);
+            let mut g = Graph::new();
+            let v = g.var(Var::State(0));
+            let k1 = g.constant(c1);
+            let k2 = g.constant(c2);
+            let env = |_: Var| x;
+            for (written, built) in [
+                (c1 * (c2 * x), {
+                    let inner = g.mul(k2, v);
+                    g.mul(k1, inner)
+                }),
+                (c1 * (x / c2), {
+                    let inner = g.div(v, k2);
+                    g.mul(k1, inner)
+                }),
+            ] {
+                let value = g.eval(&[built], &env)[0];
+                if matches!(g.node(built), Node::Binary(Binary::Mul, a, _) if g.as_const(a).is_some_and(|c| c != c1))
+                    || matches!(g.node(built), Node::Binary(Binary::Mul, _, b) if g.as_const(b).is_some_and(|c| c != c1))
+                {
+                    folded_count += 1;
+                }
+                let d = ulps(value, written);
+                worst = worst.max(d);
+                assert!(
+                    d <= 2,
+                    "{c1} · ({c2} ∘ {x}): {value} against {written}, {d} ulp"
+                );
+            }
+        }
+        assert!(
+            folded_count > 10_000,
+            "only {folded_count} products were folded"
+        );
+        println!("{folded_count} folded products, the worst {worst} ulp from the written");
+    }
+
     #[test]
     fn equal_subexpressions_share_one_node() {
         let mut g = Graph::new();
