@@ -421,3 +421,121 @@ fn the_car_is_estimated_from_its_sensors_against_the_true_state() {
         "mean GPS NIS {mean_gps_nis}"
     );
 }
+
+plant! {
+    /// A damped pendulum under a torque: nonlinear in its angle.
+    pub Pendulum {
+        params { g: 9.81, l: 0.5, c: 0.3 }
+        state { theta: angle, omega }
+        input { tau }
+        dynamics {
+            der(theta) = omega;
+            der(omega) = -g / l * theta.sin() - c * omega + tau;
+        }
+        cost { Q = diag(1.0, 1.0); R = diag(1.0); dtau = 0.5; }
+    }
+}
+
+/// The pendulum's f, written out here over any dual number (not the engine's).
+fn pendulum_f<D: num_dual::DualNum<Primitive = f64> + Copy>(x: [D; 2], tau: f64) -> [D; 2] {
+    let (g, l, c) = (9.81, 0.5, 0.3);
+    [
+        x[1],
+        x[0].sin() * D::from(-g / l) - x[1] * D::from(c) + D::from(tau),
+    ]
+}
+
+/// An independent extended Kalman filter for the pendulum, written in the test (issue
+/// 37, item 13): F from num-dual on `pendulum_f`, the transition by nalgebra's matrix
+/// exponential, the process noise by Van Loan's method (the exact integral for a
+/// frozen F: the exponential of [[−F, Q_c], [0, Fᵀ]] dt), the mean by its own RK4, and
+/// the textbook update P ← (I − K H) P; run for 4 s with an encoder reading every
+/// 0.05 s. Returns the largest differences from the library's filter over the run (the
+/// estimate's, and the covariance's relative to its size) and the filter's final error
+/// against the truth over its own σ.
+fn against_an_independent_filter(dt: f64) -> (f64, f64, f64) {
+    use num_dual::{jacobian, DualVec64};
+    type M2 = SMatrix<f64, 2, 2>;
+    let qc = M2::from_diagonal(&SVector::from([1e-4, 1e-2]));
+    let sigma = 0.02;
+    let encoder = StateMeasurement::<2, 1>::new::<Pendulum, 1>([0], [sigma]).unwrap();
+    let start = SVector::from([0.9, 0.0]);
+    let p0 = M2::from_diagonal(&SVector::from([0.05, 0.2]));
+    let mut ekf = Ekf::new(Pendulum::default(), start, p0, qc).unwrap();
+    let (mut x, mut p) = (start, p0);
+    // The truth, for the readings.
+    let mut truth = SVector::from([1.0, 0.3]);
+    let mut rng = StdRng::seed_from_u64(37);
+    let rk4 = |x: SVector<f64, 2>, tau: f64| {
+        let f = |x: SVector<f64, 2>| SVector::from(pendulum_f([x[0], x[1]], tau));
+        let k1 = f(x);
+        let k2 = f(x + k1 * (dt / 2.0));
+        let k3 = f(x + k2 * (dt / 2.0));
+        let k4 = f(x + k3 * dt);
+        x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
+    };
+    let steps = (4.0 / dt).round() as usize;
+    let every = (0.05 / dt).round() as usize;
+    let (mut worst_x, mut worst_p) = (0.0f64, 0.0f64);
+    for k in 0..steps {
+        let tau = 0.5 * (k as f64 * dt).sin();
+        ekf.predict(&SVector::from([tau]), dt).unwrap();
+        let (_, f_jac) = jacobian(
+            |v: SVector<DualVec64<nalgebra::Const<2>>, 2>| {
+                SVector::from(pendulum_f([v[0], v[1]], tau))
+            },
+            &x,
+        );
+        let transition = (f_jac * dt).exp();
+        let mut van_loan = SMatrix::<f64, 4, 4>::zeros();
+        van_loan
+            .fixed_view_mut::<2, 2>(0, 0)
+            .copy_from(&(-f_jac * dt));
+        van_loan.fixed_view_mut::<2, 2>(0, 2).copy_from(&(qc * dt));
+        van_loan
+            .fixed_view_mut::<2, 2>(2, 2)
+            .copy_from(&(f_jac.transpose() * dt));
+        let e = van_loan.exp();
+        let q_d = e.fixed_view::<2, 2>(2, 2).transpose() * e.fixed_view::<2, 2>(0, 2);
+        x = rk4(x, tau);
+        p = transition * p * transition.transpose() + q_d;
+        truth = rk4(truth, tau);
+        if k % every == every - 1 {
+            let z = SVector::from([truth[0] + sigma * normal(&mut rng)]);
+            ekf.update(&encoder, &z).unwrap();
+            let h = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
+            let s = (h * p * h.transpose())[(0, 0)] + sigma * sigma;
+            let gain = p * h.transpose() / s;
+            x += gain * (z[0] - x[0]);
+            p = (M2::identity() - gain * h) * p;
+        }
+        worst_x = worst_x.max((ekf.estimate() - x).amax());
+        worst_p = worst_p.max((ekf.covariance() - p).amax() / p.amax());
+    }
+    let error = ekf.estimate() - truth;
+    let sigmas = (0..2)
+        .map(|i| error[i].abs() / ekf.covariance()[(i, i)].sqrt())
+        .fold(0.0, f64::max);
+    (worst_x, worst_p, sigmas)
+}
+
+/// The library's filter follows the independent one within the truncation of its
+/// process noise's series (third order in F dt, here |F| dt ≈ 0.2 at dt = 0.01), and
+/// the difference is that truncation: a step 4 times shorter makes it at least 16
+/// times smaller (it is O(dt³) per unit of time).
+#[test]
+fn the_nonlinear_filter_follows_an_independent_one_step_for_step() {
+    let (x_coarse, p_coarse, sigmas) = against_an_independent_filter(0.01);
+    let (x_fine, p_fine, _) = against_an_independent_filter(0.0025);
+    println!(
+        "against the independent filter: estimate {x_coarse:e} then {x_fine:e}, covariance {p_coarse:e} then {p_fine:e} (relative)"
+    );
+    assert!(
+        x_coarse < 1e-6 && p_coarse < 1e-4,
+        "{x_coarse:e} {p_coarse:e}"
+    );
+    assert!(p_fine < p_coarse / 16.0, "{p_coarse:e} then {p_fine:e}");
+    assert!(x_fine < x_coarse / 16.0, "{x_coarse:e} then {x_fine:e}");
+    // And it estimates: the truth within 3 of the filter's own σ at the end.
+    assert!(sigmas < 3.0, "{sigmas}");
+}

@@ -482,36 +482,58 @@ impl Parse for Invocation {
             };
             return Err(syn::Error::new(Span::call_site(), message));
         }
-        check_item_names(&invocation)?;
         Ok(invocation)
     }
+}
+
+/// What [`check_item_names`] found: an error per clash, at the later name, and what
+/// the expansion leaves out so that the rest still expands (the user then sees the
+/// clash, not a dozen errors about conflicting definitions).
+#[derive(Default)]
+pub struct NameClashes {
+    /// One error per clash.
+    pub errors: Vec<syn::Error>,
+    /// The plants left out (by index), each named as an item before it.
+    pub dropped_plants: Vec<usize>,
+    /// Whether the `shared` block's module is left out (its parameters and helpers
+    /// still reach the plants).
+    pub drop_shared: bool,
 }
 
 /// The items an invocation defines must have distinct names: two plants of one name,
 /// or a `shared` block named as a plant or as one of a plant's generated items
 /// (`AParams`, `AStates`, `AInputs`, `a_equations`), gave a dozen rustc errors about
-/// conflicting definitions inside the expansion (issue 37, item 9). The error points
+/// conflicting definitions inside the expansion (issue 37, item 9). Each error points
 /// at the later name and says which item holds it first.
-fn check_item_names(invocation: &Invocation) -> syn::Result<()> {
-    // (name, what defines it) for every plant's items so far, in order; the shared
-    // block's name is checked against them all at the end, at its own token.
+pub fn check_item_names(invocation: &Invocation) -> NameClashes {
+    let mut clashes = NameClashes::default();
+    // (name, what defines it) for every kept plant's items so far, in order; the
+    // shared block's name is checked against them all at the end, at its own token.
     let mut taken: Vec<(String, String)> = Vec::new();
-    for plant in &invocation.plants {
+    for (index, plant) in invocation.plants.iter().enumerate() {
         let generated = crate::emit::generated_items(&plant.name);
-        for (name, what) in &generated {
-            if let Some((_, first)) = taken.iter().find(|(taken, _)| taken == name) {
-                let message = if plant.name == name {
-                    format!(
-                        "`{name}` is already the name of {first} in this `plant!`; give each plant a name of its own"
-                    )
-                } else {
-                    format!(
-                        "`{name}` is {what} that `plant!` generates for `{}`, and {first} is named `{name}` already; rename one of them",
-                        plant.name
-                    )
-                };
-                return Err(syn::Error::new(plant.name.span(), message));
-            }
+        let clash = generated.iter().find_map(|(name, what)| {
+            taken
+                .iter()
+                .find(|(taken, _)| taken == name)
+                .map(|(_, first)| (name, what, first))
+        });
+        if let Some((name, what, first)) = clash {
+            let message = if plant.name == name {
+                format!(
+                    "`{name}` is already the name of {first} in this `plant!`; give each plant a name of its own"
+                )
+            } else {
+                format!(
+                    "`{name}` is {what} that `plant!` generates for `{}`, and {first} is named `{name}` already; rename one of them",
+                    plant.name
+                )
+            };
+            clashes
+                .errors
+                .push(syn::Error::new(plant.name.span(), message));
+            clashes.dropped_plants.push(index);
+            continue;
         }
         for (name, what) in generated {
             let holder = if plant.name == name {
@@ -522,20 +544,21 @@ fn check_item_names(invocation: &Invocation) -> syn::Result<()> {
             taken.push((name, holder));
         }
     }
-    // A shared block named after a later plant's item: point at the shared name.
+    // A shared block named as a plant's item: point at the shared name.
     if let Some(shared) = &invocation.shared {
         let name = shared.name.to_string();
         if let Some((_, holder)) = taken.iter().find(|(n, _)| *n == name) {
-            return Err(syn::Error::new(
+            clashes.errors.push(syn::Error::new(
                 shared.name.span(),
                 format!(
                     "the `shared` block becomes a module `{name}`, and `{name}` is already {holder}; name the block otherwise, as in `shared {}_shared {{ .. }}`",
                     crate::emit::snake_case(&name)
                 ),
             ));
+            clashes.drop_shared = true;
         }
     }
-    Ok(())
+    clashes
 }
 
 /// `shared NAME { params { .. } fn .. }`, after its attributes and visibility.

@@ -75,6 +75,10 @@ pub type Failure = (Vec<syn::Error>, Option<Box<Model>>);
 pub fn analyse(input: TokenStream) -> Result<Analysis, Failure> {
     span::check_nesting(&input).map_err(|e| (vec![e], None))?;
     let invocation: ast::Invocation = syn::parse2(input).map_err(|e| (vec![e], None))?;
+    let clashes = ast::check_item_names(&invocation);
+    if !clashes.errors.is_empty() {
+        return Err((clashes.errors, None));
+    }
     let ast::Invocation { shared, mut plants } = invocation;
     if plants.len() != 1 {
         let second = plants.swap_remove(1);
@@ -171,10 +175,12 @@ pub fn expand(input: TokenStream) -> TokenStream {
         Ok(i) => i,
         Err(e) => return e.to_compile_error(),
     };
+    // Items whose names clash are reported and left out; the rest expands.
+    let clashes = ast::check_item_names(&invocation);
     let ast::Invocation { shared, plants } = invocation;
     // Errors of every plant and of the shared block, each once: a mistake in a shared
     // helper is met by every plant that calls it.
-    let mut errors: Vec<syn::Error> = Vec::new();
+    let mut errors: Vec<syn::Error> = clashes.errors;
     let mut report = |new: Vec<syn::Error>| {
         for e in new {
             let key = |e: &syn::Error| (e.to_string(), format!("{:?}", e.span()));
@@ -184,12 +190,15 @@ pub fn expand(input: TokenStream) -> TokenStream {
         }
     };
     let mut items = Vec::new();
-    if let Some(s) = &shared {
+    if let Some(s) = shared.as_ref().filter(|_| !clashes.drop_shared) {
         let (module, found) = shared::emit_shared(s);
         report(found);
         items.push(module);
     }
-    for def in plants {
+    for (index, def) in plants.into_iter().enumerate() {
+        if clashes.dropped_plants.contains(&index) {
+            continue;
+        }
         match analyse_plant(def, shared.as_ref()) {
             Ok(mut a) => {
                 let plan = a.plan();

@@ -269,9 +269,10 @@ fn a_shared_block_is_misused_only_with_a_clear_message() {
 
 /// The message of an invocation's parse error and the column (0-based) it points at.
 fn parse_error_at(src: &str) -> (String, usize) {
-    let e = syn::parse_str::<flop_engine::ast::Invocation>(src)
-        .err()
-        .expect("refused");
+    let invocation = syn::parse_str::<flop_engine::ast::Invocation>(src).expect("parses");
+    let clashes = flop_engine::ast::check_item_names(&invocation);
+    assert_eq!(clashes.errors.len(), 1, "{src}");
+    let e = &clashes.errors[0];
     (e.to_string(), e.span().start().column)
 }
 
@@ -313,6 +314,32 @@ fn items_of_one_name_are_refused_at_the_later_name() {
             "{message}"
         );
     }
+    // The expansion reports the clash and still emits what does not clash: the first
+    // `A`, and the plants of a refused `shared` name (without its module).
+    let (code, errs) = expand(&two);
+    assert_eq!(errs.len(), 1, "{errs:?}");
+    assert_eq!(
+        code.matches("impl ::flop_runtime::Plant<1, 1> for A {")
+            .count(),
+        1,
+        "{code}"
+    );
+    let (code, errs) = expand(&format!(
+        "shared AParams {{ params {{ k: 1.0 }} }} A {body}"
+    ));
+    assert_eq!(errs.len(), 1, "{errs:?}");
+    assert!(
+        code.contains("impl ::flop_runtime::Plant<1, 1> for A"),
+        "{code}"
+    );
+    assert!(!code.contains("mod AParams"), "{code}");
+    // `analyse` (one plant, as `flop expand` runs it) refuses the shared clash too.
+    assert!(flop_engine::analyse(
+        format!("shared AParams {{ params {{ k: 1.0 }} }} A {body}")
+            .parse()
+            .unwrap()
+    )
+    .is_err());
     // Distinct names pass, and the expansion has no error.
     let (_, errs) = expand(&format!(
         "shared tyre {{ params {{ k: 1.0 }} }} A {body} B {body}"
