@@ -28,6 +28,10 @@ use crate::plant::Plant;
 /// many sample periods.
 pub const MAX_PENDING: usize = 64;
 
+/// The most sample periods a sensor counts, 2⁵³: its sample times k · period are
+/// exact in f64 for integers k up to it. A poll past it reads nothing.
+const MAX_SAMPLES: f64 = 9_007_199_254_740_992.0;
+
 /// A reading as the sensor delivers it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reading<const K: usize> {
@@ -178,7 +182,7 @@ impl<S: Measurement<N, K>, const N: usize, const K: usize> Sensor<S, N, K> {
         let due = t + self.period * 1e-6;
         // The index of the last sample due, where the sample counter can still count.
         let last = (due / self.period).floor();
-        if !(last < 9007199254740992.0) {
+        if !(last < MAX_SAMPLES) {
             return None;
         }
         if last >= 0.0 {

@@ -5,7 +5,7 @@
 //! cores; 4 min with `--release`):
 //!
 //! ```sh
-//! cargo test -p models --features slow --test campaigns
+//! cargo test --workspace --features models/slow --test campaigns
 //! ```
 //!
 //! The floors sit a few points under the held-out lower bounds measured when they were

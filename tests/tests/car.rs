@@ -275,3 +275,39 @@ fn the_track_potential_alone_loses_the_ring_and_helps_the_radius_strategy() {
     );
     assert!(ring(Strategy::Track) > 100.0);
 }
+
+/// The late GNSS reading's model, z = p − L ṗ, against the position the receiver really
+/// reports, p(t − L), read off a cornering run (issue 37, item 13: the compensation was
+/// checked only through the filter's figures). Its error is the second-order remainder
+/// ½ L² |p̈|, which the model adds to its noise at 0.8 g (0.039 m; measured 0.034 m);
+/// uncompensated, the lag alone is up to 2.3 m here.
+#[test]
+fn the_late_gnss_model_is_the_position_the_receiver_reports() {
+    use flop_runtime::estimator::{Measurement, Rates};
+    use models::car::sensing::{CarSensors, GNSS_LATENCY};
+    let plant = cornering::plant_for(70.0);
+    let x0 = cornering::straight(&plant, cornering::START_SPEED).unwrap();
+    let truth = cornering::run_flop(plant, Bike::default_cost(), x0, 6.0).unwrap();
+    let model = *CarSensors::new(1).unwrap().gnss_model();
+    let step = truth.t[1] - truth.t[0];
+    let lag = (GNSS_LATENCY / step).round() as usize;
+    let (mut worst, mut uncompensated) = (0.0f64, 0.0f64);
+    for k in lag..truth.t.len() {
+        let (x, u) = (&truth.x[k], &truth.u[k]);
+        let rates = Rates {
+            f: plant.dynamics(x, u),
+            jacobian: plant.fused_relinearised(x, u).phi_jacobian,
+        };
+        let (expected, _) = model.expected(x, &rates);
+        let reported = SVector::from([truth.x[k - lag][0], truth.x[k - lag][1]]);
+        worst = worst.max((expected - reported).amax());
+        uncompensated = uncompensated.max((SVector::from([x[0], x[1]]) - reported).amax());
+    }
+    println!("late GNSS: compensated error {worst:.4} m, uncompensated {uncompensated:.3} m");
+    let bound = 0.5 * GNSS_LATENCY.powi(2) * 0.8 * 9.81;
+    assert!(worst <= bound, "{worst} m against the remainder {bound} m");
+    assert!(
+        uncompensated > 10.0 * worst,
+        "{uncompensated} against {worst}"
+    );
+}

@@ -331,3 +331,55 @@ fn limits_that_hold_no_input_and_a_gate_below_zero_are_named() {
         Err(EstimatorError::Gated { .. })
     ));
 }
+
+/// A two-component reading with correlated noise (ρ = −0.6): over 20,000 readings the
+/// sample covariance is R, entry by entry within 5 standard errors, and the two
+/// components' correlation is ρ (issue 37, item 13: the colouring by R's Cholesky
+/// factor was seen only through one-component sensors).
+#[test]
+fn correlated_noise_has_the_covariance_asked_for() {
+    use flop_runtime::LinearMeasurement;
+    let (s1, s2, rho) = (0.3, 0.05, -0.6);
+    let r = SMatrix::<f64, 2, 2>::new(s1 * s1, rho * s1 * s2, rho * s1 * s2, s2 * s2);
+    let mut c = SMatrix::<f64, 2, 4>::zeros();
+    c[(0, 0)] = 1.0;
+    c[(1, 1)] = 1.0;
+    let model = LinearMeasurement::new(c, SMatrix::zeros(), r).unwrap();
+    let rate = 100.0;
+    let mut sensor = Sensor::new(model, rate, 5).unwrap();
+    let x = SVector::from([2.0, -1.0, 0.0, 0.0]);
+    let rates = Rates {
+        f: SVector::zeros(),
+        jacobian: SMatrix::zeros(),
+    };
+    let count = 20_000;
+    let mut samples = Vec::with_capacity(count);
+    for k in 0..count {
+        let reading = sensor
+            .poll(k as f64 / rate, &x, &rates)
+            .expect("a reading each period");
+        samples.push(reading.value - SVector::from([x[0], x[1]]));
+    }
+    let n = count as f64;
+    let mean: SVector<f64, 2> = samples.iter().sum::<SVector<f64, 2>>() / n;
+    let cov = samples
+        .iter()
+        .map(|e| (e - mean) * (e - mean).transpose())
+        .sum::<SMatrix<f64, 2, 2>>()
+        / (n - 1.0);
+    for i in 0..2 {
+        // The standard error of a sample covariance entry: √((Rii Rjj + Rij²) / n).
+        for j in 0..2 {
+            let se = ((r[(i, i)] * r[(j, j)] + r[(i, j)].powi(2)) / n).sqrt();
+            assert!(
+                (cov[(i, j)] - r[(i, j)]).abs() < 5.0 * se,
+                "({i}, {j}): {} against {}",
+                cov[(i, j)],
+                r[(i, j)]
+            );
+        }
+        assert!(mean[i].abs() < 5.0 * (r[(i, i)] / n).sqrt(), "mean {mean}");
+    }
+    let correlation = cov[(0, 1)] / (cov[(0, 0)] * cov[(1, 1)]).sqrt();
+    assert!((correlation - rho).abs() < 0.02, "{correlation}");
+}

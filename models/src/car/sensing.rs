@@ -180,6 +180,12 @@ impl CarSensors {
         })
     }
 
+    /// The filter's model of the late GNSS reading: z = p − L ṗ, with the second-order
+    /// remainder ½ L² p̈ (at 0.8 g) added to its noise.
+    pub fn gnss_model(&self) -> &LinearMeasurement<N, 2> {
+        &self.gnss_late
+    }
+
     /// Polls every sensor at time `t` on the true state `x` and fuses what they deliver
     /// into `ekf`. (The GNSS reading goes through its latency model, the accelerometers
     /// through the filter's wider noise; the others as they are.)
