@@ -34,6 +34,10 @@ pub mod dsl {}
 #[doc = include_str!("../../docs/running.md")]
 pub mod running {}
 
+#[cfg(feature = "std")]
+#[doc = include_str!("../../docs/tuning.md")]
+pub mod tuning_guide {}
+
 pub mod angles;
 #[cfg(feature = "std")]
 pub mod controllability;
@@ -42,7 +46,10 @@ pub mod equilibrium;
 pub mod error;
 pub mod estimator;
 pub mod input_solve;
+pub mod integral;
 pub mod linalg;
+#[cfg(feature = "std")]
+pub mod local_loop;
 pub mod lqr;
 pub mod math;
 #[cfg(feature = "std")]
@@ -67,6 +74,7 @@ pub use estimator::{
     Ekf, EstimatorError, Innovation, LinearMeasurement, Measurement, Rates, StateMeasurement,
 };
 pub use flop_macros::plant;
+pub use integral::Integral;
 pub use lqr::LinearFeedback;
 #[cfg(feature = "std")]
 pub use lqr::{lqr_design, Lqr, LqrDesign};

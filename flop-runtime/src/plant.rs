@@ -49,6 +49,11 @@ pub trait Plant<const N: usize, const M: usize> {
     /// baseline and the campaigns ([`crate::angles`]). The plant's equations must be
     /// 2π-periodic in them. The default declares none.
     const ANGLE_STATES: [bool; N] = [false; N];
+    /// Which states are disturbances (`state { d: disturbance }` in the DSL): constant
+    /// in the model (ḋ = 0), found by an estimator from the plant's measurements, and
+    /// never an error for the controller, whose target takes the state's value at every
+    /// step (offset-free control, `docs/theory.md` §26). The default declares none.
+    const DISTURBANCE_STATES: [bool; N] = [false; N];
 
     /// The names of the plant's named penalty terms (`penalty obstacle = ..;` in the
     /// DSL), in declaration order: their sum is g(x). Empty for a plant whose g has no

@@ -3,7 +3,7 @@
 //! that steals the CPU for a second slows every variant of the rounds it hits alike, so
 //! the ratios hold where criterion's sequential runs drift.
 //!
-//! `cargo bench -p tests --bench interleaved [-- ROUNDS] [cartpole|scalar|car|rigid13|nmpc|guard|estimator|obstacles|laps|catamaran|rocket|microrobot …]`
+//! `cargo bench -p tests --bench interleaved [-- ROUNDS] [cartpole|scalar|car|rigid13|nmpc|guard|estimator|obstacles|laps|catamaran|rocket|microrobot|arm …]`
 //! (default 400 rounds, every model; the NMPC section runs ROUNDS / 40 rounds, at least
 //! 5, of passes that take about a second each).
 
@@ -469,6 +469,7 @@ fn main() {
                 "catamaran",
                 "rocket",
                 "microrobot",
+                "arm",
             ]
             .contains(&a.as_str())
         })
@@ -509,6 +510,9 @@ fn main() {
     }
     if runs("microrobot") {
         microrobot(rounds);
+    }
+    if runs("arm") {
+        arm(rounds);
     }
 }
 
@@ -913,6 +917,93 @@ flop_runtime::plant! {
 /// A penalty term switched off by its weight: the eq 84 step of a rover with no
 /// obstacle term, with a guarded term off and on, and with the same term unguarded and
 /// weighted 0, over states around the obstacle.
+/// Offset-free control on the two-link arm (6 states, 2 of them disturbances): the
+/// fused evaluation, the eq 84 step where the disturbance estimate is the target's
+/// (nothing to follow), the step where it moves every period (the operating point
+/// re-made each step, as under an EKF), and `Integral`'s step (its target shifted each
+/// step), over random states near the goal.
+fn arm(rounds: usize) {
+    use flop_runtime::Integral;
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(36);
+    let model = arm::Arm::default();
+    let cost = arm::weights_at(&model, [0.5, 1.1]);
+    let moving: Vec<SVector<f64, 6>> = (0..STATES)
+        .map(|_| {
+            SVector::from([
+                0.5 + rng.gen_range(-0.3..0.3),
+                1.1 + rng.gen_range(-0.3..0.3),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-2.0..2.0),
+                rng.gen_range(-0.5..0.5),
+            ])
+        })
+        .collect();
+    let fixed: Vec<SVector<f64, 6>> = moving
+        .iter()
+        .map(|x| SVector::from([x[0], x[1], x[2], x[3], -1.27, 0.02]))
+        .collect();
+    let mut still = FlopController::new(model, cost).expect("controller");
+    let mut following = FlopController::new(model, cost).expect("controller");
+    let mut integral = Integral::new(
+        FlopController::new(model, cost).expect("controller"),
+        [true, true, false, false, false, false],
+        0.5,
+    )
+    .expect("integral");
+    let mut t = 0.0;
+    let mut variants: Vec<(&str, Pass)> = vec![
+        (
+            "arm: fused evaluation",
+            Box::new(|| {
+                moving
+                    .iter()
+                    .map(|x| black_box(model.fused(black_box(x))).drift[3])
+                    .sum::<f64>()
+            }),
+        ),
+        (
+            "arm: eq 84 step, disturbance estimate still",
+            Box::new(|| {
+                fixed
+                    .iter()
+                    .map(|x| still.control(black_box(x)).map_or(0.0, |u| u[0]))
+                    .sum::<f64>()
+            }),
+        ),
+        (
+            "arm: eq 84 step, disturbance estimate moving",
+            Box::new(|| {
+                moving
+                    .iter()
+                    .map(|x| following.control(black_box(x)).map_or(0.0, |u| u[0]))
+                    .sum::<f64>()
+            }),
+        ),
+        (
+            "arm: Integral step (target shifted each step)",
+            Box::new(|| {
+                fixed
+                    .iter()
+                    .map(|x| {
+                        t += 1e-3;
+                        integral.control(t, black_box(x)).map_or(0.0, |u| u[0])
+                    })
+                    .sum::<f64>()
+            }),
+        ),
+    ];
+    let mut samples = interleave(&mut variants, rounds, STATES);
+    report(
+        &format!("arm (6 states, 2 disturbances): {rounds} interleaved rounds × {STATES} states (÷ base: the step with the estimate still; ÷ floor: the fused evaluation)"),
+        &variants,
+        &mut samples,
+        1,
+        0,
+    );
+}
+
 fn guard(rounds: usize) {
     use rand::{Rng, SeedableRng};
     let mut rng = rand::rngs::StdRng::seed_from_u64(15);

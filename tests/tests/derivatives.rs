@@ -210,6 +210,77 @@ impl Transcribed<3, 2> for Zoo {
     }
 }
 
+impl Transcribed<6, 2> for arm::Arm {
+    /// The two-link arm from its kinetic energy, T = ½ q̇ᵀ M(q) q̇ with M's constants
+    /// α = I₁ + I₂ + m₁c₁² + m₂(l₁² + c₂²), β = m₂ l₁ c₂, δ = I₂ + m₂c₂²
+    /// (M = [[α + 2β cos q₂, δ + β cos q₂], [δ + β cos q₂, δ]]), the potential from the
+    /// centres of mass' heights, and q̈ = M⁻¹(τ + d − C q̇ − ∂V/∂q − b q̇) by Cramer.
+    fn f<D: DualNum<Primitive = f64> + Copy>(
+        &self,
+        x: &SVector<D, 6>,
+        u: &SVector<D, 2>,
+    ) -> SVector<D, 6> {
+        let p = &self.params;
+        let (c1, c2) = (p.l1 / 2.0, p.l2 / 2.0);
+        let (i1, i2) = (p.m1 * p.l1 * p.l1 / 12.0, p.m2 * p.l2 * p.l2 / 12.0);
+        let alpha = i1 + i2 + p.m1 * c1 * c1 + p.m2 * (p.l1 * p.l1 + c2 * c2);
+        let beta = p.m2 * p.l1 * c2;
+        let delta = i2 + p.m2 * c2 * c2;
+        let (q1, q2, w1, w2) = (x[0], x[1], x[2], x[3]);
+        let m11 = q2.cos() * (2.0 * beta) + alpha;
+        let m12 = q2.cos() * beta + delta;
+        let m22 = D::from(delta);
+        // Christoffel terms: the derivative of M along q₂ is −β sin q₂ [[2, 1], [1, 0]].
+        let s = q2.sin() * beta;
+        let coriolis1 = -s * (w1 * w2 * 2.0 + w2 * w2);
+        let coriolis2 = s * w1 * w1;
+        // V = g (m₁ c₁ sin q₁ + m₂ (l₁ sin q₁ + c₂ sin(q₁ + q₂))).
+        let v2 = (q1 + q2).cos() * (p.m2 * c2 * p.g);
+        let v1 = q1.cos() * ((p.m1 * c1 + p.m2 * p.l1) * p.g) + v2;
+        let r1 = u[0] + x[4] - coriolis1 - v1 - w1 * p.friction;
+        let r2 = u[1] + x[5] - coriolis2 - v2 - w2 * p.friction;
+        let det = m11 * m22 - m12 * m12;
+        SVector::from([
+            w1,
+            w2,
+            (r1 * m22 - r2 * m12) / det,
+            (r2 * m11 - r1 * m12) / det,
+            D::from(0.0),
+            D::from(0.0),
+        ])
+    }
+    fn g<D: DualNum<Primitive = f64> + Copy>(&self, _x: &SVector<D, 6>) -> D {
+        D::from(0.0)
+    }
+    fn gu<D: DualNum<Primitive = f64> + Copy>(&self, _u: &SVector<D, 2>) -> D {
+        D::from(0.0)
+    }
+    fn sample(&self, rng: &mut StdRng) -> (SVector<f64, 6>, SVector<f64, 2>) {
+        let x = SVector::from([
+            uniform(rng, -3.0, 3.0),
+            uniform(rng, -3.0, 3.0),
+            uniform(rng, -8.0, 8.0),
+            uniform(rng, -8.0, 8.0),
+            uniform(rng, -5.0, 5.0),
+            uniform(rng, -5.0, 5.0),
+        ]);
+        (
+            x,
+            SVector::from([uniform(rng, -30.0, 30.0), uniform(rng, -15.0, 15.0)]),
+        )
+    }
+}
+
+#[test]
+fn arm_derivatives_with_its_disturbance_states() {
+    let w = check_model(&arm::Arm::default(), POINTS, 17, TOL_DUAL, TOL_FD);
+    println!("Arm worst: {w:?}");
+    let mut heavier = arm::Arm::default();
+    heavier.params.m2 += 0.3;
+    heavier.params.friction = 0.2;
+    check_model(&heavier, POINTS, 18, TOL_DUAL, TOL_FD);
+}
+
 #[test]
 fn scalar_tanh_derivatives() {
     let w = check_model(&ScalarTanh::default(), POINTS, 1, TOL_DUAL, TOL_FD);

@@ -121,13 +121,17 @@ const POOL: &[&str] = &[
     "w_obs",
     "w_obs * x",
     "obstacle",
+    // Disturbance states (issue 36).
+    "disturbance",
+    "d: disturbance",
+    "der(d) = 0.0;",
 ];
 
 /// The seed texts: every plant of the project, each as an invocation of its own (with
 /// its invocation's `shared` block): the models', the tests' and the examples', found in
 /// every Rust file under `models/src`, `tests/tests` and `examples` (so that each
 /// construct of `docs/dsl.md` a plant uses is mutated: helpers, `shared`, `angle`,
-/// actuators, tuple lets, named and guarded penalty terms), and one written here.
+/// `disturbance`, actuators, tuple lets, named and guarded penalty terms), and one written here.
 fn seeds() -> Vec<String> {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut files = Vec::new();
@@ -185,6 +189,7 @@ const CONSTRUCTS: &[(&str, &str)] = &[
     ("a helper", "fn "),
     ("a shared block", "shared "),
     ("an angle state", ": angle"),
+    ("a disturbance state", ": disturbance"),
     ("an actuator", "actuator ("),
     ("a tuple let", "let ("),
     ("a named penalty", "penalty obstacle"),

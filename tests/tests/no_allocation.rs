@@ -182,3 +182,30 @@ fn the_lap_controller_s_step_does_not_allocate() {
     assert!(sink.is_finite());
     assert_eq!(n, 0, "{n} allocations in 200 lap steps");
 }
+
+#[test]
+fn offset_free_steps_and_integral_action_do_not_allocate() {
+    use flop_runtime::Integral;
+    // The arm's target follows its two disturbance states at every step; the integral
+    // shifts its target at every step.
+    let model = arm::Arm::default();
+    let cost = arm::weights_at(&model, [0.5, 1.1]);
+    let mut flop = FlopController::new(model, cost).unwrap();
+    let mut integral = Integral::new(
+        FlopController::new(model, cost).unwrap(),
+        [true, true, false, false, false, false],
+        0.5,
+    )
+    .unwrap();
+    let mut sink = 0.0;
+    let n = allocations_during(|| {
+        for k in 0..100 {
+            let s = 0.01 * k as f64;
+            let x = SVector::from([0.4 + s, 1.0, 0.1, -0.1, -1.2 + s, 0.1 - s]);
+            sink += flop.control(&x).unwrap()[0];
+            sink += integral.control(s, &x).unwrap()[1];
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(n, 0, "{n} allocations in 100 steps of each");
+}

@@ -91,6 +91,9 @@ pub struct PlantDef {
     pub name_docs: Vec<(Ident, Vec<Attribute>)>,
     /// The states declared `name: angle`: compared with their target modulo a turn.
     pub angle_states: Vec<Ident>,
+    /// The states declared `name: disturbance`: constant in the model, estimated by a
+    /// filter, and followed by the controller's target (offset-free control).
+    pub disturbance_states: Vec<Ident>,
     /// `input { .. }`.
     pub inputs: Option<(Span, Vec<Ident>)>,
     /// Inputs declared `name: actuator(k = ..)` (thesis eq 85-89).
@@ -178,16 +181,23 @@ const COST_KEYS: &str =
 
 /// The kinds a state may be marked with, for the messages.
 const STATE_KINDS: &str =
-    "`angle` (a state compared with its target modulo a full turn, as in `state { theta: angle }`)";
+    "`angle` (a state compared with its target modulo a full turn, as in `state { theta: angle }`) and `disturbance` (a constant the estimator finds and the controller cancels, as in `state { d: disturbance }`)";
 
-/// `state { x, theta: angle, .. }`: the names, and those marked `angle`.
+/// The states of a `state { .. }` section: every name, and those marked with a kind.
+struct StateList {
+    names: Vec<Ident>,
+    angles: Vec<Ident>,
+    disturbances: Vec<Ident>,
+}
+
+/// `state { x, theta: angle, d: disturbance, .. }`.
 fn states(
     input: ParseStream,
     docs_out: &mut Vec<(Ident, Vec<Attribute>)>,
-) -> syn::Result<(Vec<Ident>, Vec<Ident>)> {
+) -> syn::Result<StateList> {
     let content;
     braced!(content in input);
-    let (mut list, mut angles) = (Vec::new(), Vec::new());
+    let (mut list, mut angles, mut disturbances) = (Vec::new(), Vec::new(), Vec::new());
     while !content.is_empty() {
         let docs = doc_comments(&content)?;
         let name: Ident = content.parse()?;
@@ -202,7 +212,11 @@ fn states(
                     format!("expected the state's kind: {STATE_KINDS}"),
                 )
             })?;
-            if kind != "angle" {
+            if kind == "angle" {
+                angles.push(name.clone());
+            } else if kind == "disturbance" {
+                disturbances.push(name.clone());
+            } else {
                 return Err(syn::Error::new(
                     kind.span(),
                     format!(
@@ -210,7 +224,6 @@ fn states(
                     ),
                 ));
             }
-            angles.push(name.clone());
         }
         list.push(name);
         if content.is_empty() {
@@ -218,7 +231,11 @@ fn states(
         }
         content.parse::<Token![,]>()?;
     }
-    Ok((list, angles))
+    Ok(StateList {
+        names: list,
+        angles,
+        disturbances,
+    })
 }
 
 /// `input { a, b: actuator(k = 10.0), .. }`.
@@ -628,6 +645,7 @@ fn plant(input: ParseStream, attrs: Vec<Attribute>, vis: Visibility) -> syn::Res
         states: None,
         name_docs: Vec::new(),
         angle_states: Vec::new(),
+        disturbance_states: Vec::new(),
         inputs: None,
         actuators: Vec::new(),
         dynamics: None,
@@ -663,12 +681,13 @@ fn plant(input: ParseStream, attrs: Vec<Attribute>, vis: Visibility) -> syn::Res
                 def.actuators = actuators;
             }
             "state" => {
-                let (list, angles) = states(&body, &mut def.name_docs)?;
+                let list = states(&body, &mut def.name_docs)?;
                 if def.states.is_some() {
                     return Err(duplicate_section(span, "state"));
                 }
-                def.states = Some((span, list));
-                def.angle_states = angles;
+                def.states = Some((span, list.names));
+                def.angle_states = list.angles;
+                def.disturbance_states = list.disturbances;
             }
             "dynamics" => {
                 if def.dynamics.is_some() {

@@ -664,6 +664,11 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
     let state_names = model.states.iter().map(|s| s.to_string());
     let input_names = model.inputs.iter().map(|s| s.to_string());
     let angle_states = &model.angle_states;
+    // Only a plant that declares a disturbance overrides the trait's default (none).
+    let disturbance_states = &model.disturbance_states;
+    let disturbances = disturbance_states.iter().any(|&d| d).then(|| {
+        quote! { const DISTURBANCE_STATES: [bool; #n] = [#(#disturbance_states),*]; }
+    });
 
     let mut equations: Vec<String> = vec![" Dynamics, as written:".into(), String::new()];
     equations.extend(model.equations.iter().map(|e| format!(" - `{e}`")));
@@ -883,6 +888,7 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
             const STATE_NAMES: [&'static str; #n] = [#(#state_names),*];
             const INPUT_NAMES: [&'static str; #m] = [#(#input_names),*];
             const ANGLE_STATES: [bool; #n] = [#(#angle_states),*];
+            #disturbances
             const HAS_INPUT_PENALTY: bool = #has_gu;
             const INPUT_ROWS: [bool; #n] = [#(#input_rows),*];
             const STRUCTURED_SOLVE: bool = true;

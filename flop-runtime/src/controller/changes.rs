@@ -55,7 +55,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     }
 
     /// The operating point at `target` with `reference`, swapped in when valid.
-    fn retarget(
+    pub(super) fn retarget(
         &mut self,
         target: SVector<f64, N>,
         reference: InputReference<N, M>,

@@ -19,6 +19,7 @@
 
 mod changes;
 mod costate;
+mod disturbance;
 mod input_penalty;
 mod linearisation;
 mod plain;
@@ -258,6 +259,12 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         &self.last_input
     }
 
+    /// The limits the controller clamps its input to ([`FlopController::set_input_limits`]),
+    /// if set.
+    pub fn input_limits(&self) -> Option<&(SVector<f64, M>, SVector<f64, M>)> {
+        self.input_limits.as_ref()
+    }
+
     /// How the last input-penalty solve went (`None` for the other laws).
     pub fn last_solve(&self) -> Option<SolveReport> {
         self.last_report
@@ -274,8 +281,14 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// re-linearisation uses it too, hence `&mut self`. A step that fails forgets that
     /// input (as [`FlopController::reset`] does): an input at which the re-linearised
     /// system is singular for every state would otherwise fail every later step too.
+    /// A plant with disturbance states ([`Plant::DISTURBANCE_STATES`]) first moves the
+    /// target's disturbance entries to `x`'s (offset-free control, `docs/theory.md`
+    /// §26); the target then keeps them.
     #[inline]
     pub fn control(&mut self, x: &SVector<f64, N>) -> Result<SVector<f64, M>, FlopError> {
+        if disturbance::any(&P::DISTURBANCE_STATES) {
+            self.follow_disturbances(x)?;
+        }
         if self.point.fast {
             self.plain_fixed_step(x)
         } else {

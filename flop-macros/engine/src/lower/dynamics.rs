@@ -22,12 +22,15 @@ pub(super) struct Equations {
 }
 
 /// Lowers the `dynamics` block: checks that every state has exactly one equation and
-/// that `der(..)` names a state that is not an actuator.
+/// that `der(..)` names a state that is neither an actuator nor a disturbance (whose
+/// derivative is 0, written by the engine).
+#[allow(clippy::too_many_arguments)] // each is one piece of the plant, named by its role
 pub(super) fn lower_dynamics(
     lw: &mut Lowerer,
     def: &PlantDef,
     declared: &Declared,
     states: &[Ident],
+    disturbances: &[bool],
     inputs: &[Ident],
     params: &[(Ident, f64)],
     actuators: &[Actuator],
@@ -43,6 +46,14 @@ pub(super) fn lower_dynamics(
         lw.ders[a.state] = Some(rate);
         equations[a.state] = text;
         equation_spans[a.state] = span;
+    }
+    let constant = lw.graph.constant(0.0);
+    for (i, state) in states.iter().enumerate() {
+        if disturbances.get(i) == Some(&true) {
+            lw.ders[i] = Some(constant);
+            equations[i] = format!("der({state}) = 0 (a disturbance: constant in the model)");
+            equation_spans[i] = SpanRange::single(state.span());
+        }
     }
     match &def.dynamics {
         None => {
@@ -81,6 +92,12 @@ pub(super) fn lower_dynamics(
                                     format!("`{state}` is an actuator: its equation `der({state}) = {state}_k * ({state}_cmd - {state})` is generated; remove this one"),
                                 );
                             }
+                            Some(i) if disturbances.get(i) == Some(&true) => {
+                                lw.error(
+                                    state.span(),
+                                    format!("`{state}` is a disturbance (`{state}: disturbance`): it is constant in the model, `der({state}) = 0`, and the estimator lets it drift through its process noise; remove this equation, or declare `{state}` a plain state"),
+                                );
+                            }
                             Some(i) if lw.ders[i].is_some() => {
                                 lw.error(
                                     state.span(),
@@ -117,5 +134,26 @@ pub(super) fn lower_dynamics(
         f,
         equations,
         equation_spans,
+    }
+}
+
+/// Every disturbance state must enter some equation: one that none reads can neither
+/// be estimated nor cancelled. Reported at the state's declaration.
+pub(super) fn check_disturbances_reach(
+    lw: &mut Lowerer,
+    f: &[Id],
+    states: &[Ident],
+    disturbances: &[bool],
+) {
+    let read = f
+        .iter()
+        .fold(0u128, |bits, &id| bits | lw.graph.deps(id).states);
+    for (i, state) in states.iter().enumerate() {
+        if disturbances.get(i) == Some(&true) && read & (1u128 << i) == 0 {
+            lw.error(
+                state.span(),
+                format!("the disturbance `{state}` enters no equation of `dynamics`, so no measurement can find it and no input can cancel it; add it where it acts, e.g. `der(v) = (force + {state}) / mass;`, or remove it"),
+            );
+        }
     }
 }

@@ -50,6 +50,10 @@ pub struct Model {
     /// Whether each state is an angle (`state { theta: angle }`), compared with its
     /// target modulo a turn; actuator states never are.
     pub angle_states: Vec<bool>,
+    /// Whether each state is a disturbance (`state { d: disturbance }`): its derivative
+    /// is 0 in the model, a filter estimates it, and the controller's target follows
+    /// the estimate (offset-free control, `docs/theory.md` §26).
+    pub disturbance_states: Vec<bool>,
     /// Input names, in order.
     pub inputs: Vec<Ident>,
     /// The expression graph.
@@ -223,6 +227,11 @@ pub fn lower(def: PlantDef, shared: Option<&SharedDef>, cx: &mut Ctxt) -> Option
         &mut params,
     );
     angle_states.resize(states.len(), false);
+    let mut disturbance_states: Vec<bool> = states
+        .iter()
+        .map(|s| def.disturbance_states.contains(s))
+        .collect();
+    disturbance_states.resize(states.len(), false);
     for (what, len) in [
         ("states", states.len()),
         ("inputs", inputs.len()),
@@ -244,10 +253,18 @@ pub fn lower(def: PlantDef, shared: Option<&SharedDef>, cx: &mut Ctxt) -> Option
         equations,
         equation_spans,
     } = dynamics::lower_dynamics(
-        &mut lw, &def, &declared, &states, &inputs, &params, &actuators,
+        &mut lw,
+        &def,
+        &declared,
+        &states,
+        &disturbance_states,
+        &inputs,
+        &params,
+        &actuators,
     );
     if lw.cx.count() == before {
         angles::check_periodic(&mut lw, &f, &equation_spans, &states, &angle_states);
+        dynamics::check_disturbances_reach(&mut lw, &f, &states, &disturbance_states);
     }
 
     let (n, m) = (states.len(), inputs.len());
@@ -279,6 +296,7 @@ pub fn lower(def: PlantDef, shared: Option<&SharedDef>, cx: &mut Ctxt) -> Option
         params,
         states,
         angle_states,
+        disturbance_states,
         inputs,
         graph: lw.graph,
         f,
@@ -323,6 +341,7 @@ pub fn lower_helper(
         name_docs: Vec::new(),
         states: Vec::new(),
         angle_states: Vec::new(),
+        disturbance_states: Vec::new(),
         inputs: Vec::new(),
         graph: lw.graph,
         f: Vec::new(),
@@ -408,6 +427,74 @@ mod tests {
         assert!(
             code.contains("const ANGLE_STATES : [bool ; 4] = [false , true , false , false] ;"),
             "{code}"
+        );
+    }
+
+    #[test]
+    fn disturbance_states_are_constant_marked_and_emitted_only_when_declared() {
+        let src = quote! {
+            P {
+                state { x, v, d: disturbance }
+                input { u }
+                dynamics { der(x) = v; der(v) = u + d; }
+                cost { Q = diag(1.0, 1.0, 0.0); R = diag(1.0); dtau = 0.1; }
+            }
+        };
+        let Ok(mut a) = crate::analyse(src) else {
+            panic!("the plant lowers")
+        };
+        assert_eq!(a.model.disturbance_states, [false, false, true]);
+        assert_eq!(a.model.graph.as_const(a.model.f[2]), Some(0.0));
+        assert!(a.model.equations[2].starts_with("der(d) = 0"));
+        let plan = a.plan();
+        let code = crate::emit::emit(&a.model, &plan).to_string();
+        assert!(
+            code.contains("const DISTURBANCE_STATES : [bool ; 3] = [false , false , true] ;"),
+            "{code}"
+        );
+        // A plant without one keeps the trait's default: its code is unchanged.
+        let Ok(mut plain) = crate::analyse(quote! {
+            P { state { x } input { u } dynamics { der(x) = u; }
+                cost { Q = diag(1.0); R = diag(1.0); dtau = 0.1; } }
+        }) else {
+            panic!("the plant lowers")
+        };
+        let plan = plain.plan();
+        let code = crate::emit::emit(&plain.model, &plan).to_string();
+        assert!(!code.contains("DISTURBANCE_STATES"), "{code}");
+    }
+
+    #[test]
+    fn a_disturbance_with_an_equation_or_read_by_none_is_refused_at_its_name() {
+        let written = errors(quote! {
+            P { state { x, d: disturbance } input { u }
+                dynamics { der(x) = u + d; der(d) = 0.0; }
+                cost { Q = diag(1.0, 0.0); R = diag(1.0); dtau = 0.1; } }
+        });
+        assert_eq!(written.len(), 1, "{written:?}");
+        assert!(
+            written[0].starts_with(
+                "`d` is a disturbance (`d: disturbance`): it is constant in the model"
+            ),
+            "{written:?}"
+        );
+        let unread = errors(quote! {
+            P { state { x, d: disturbance } input { u }
+                dynamics { der(x) = u; }
+                cost { Q = diag(1.0, 0.0); R = diag(1.0); dtau = 0.1; } }
+        });
+        assert_eq!(
+            unread,
+            ["the disturbance `d` enters no equation of `dynamics`, so no measurement can find it and no input can cancel it; add it where it acts, e.g. `der(v) = (force + d) / mass;`, or remove it"]
+        );
+        let unknown = errors(quote! {
+            P { state { x, d: disturbence } input { u } dynamics { der(x) = u; }
+                cost { Q = diag(1.0, 0.0); R = diag(1.0); dtau = 0.1; } }
+        });
+        assert!(
+            unknown[0].contains("unknown kind `disturbence`")
+                && unknown[0].contains("`disturbance` (a constant"),
+            "{unknown:?}"
         );
     }
 
