@@ -99,12 +99,10 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Integral<P, N, M> {
         &self.flop
     }
 
-    /// Whether the last input sat at one of the controller's limits.
+    /// Whether the limits changed the last input (the law asked for more than the
+    /// actuators give).
     fn saturated(&self) -> bool {
-        let u = self.flop.last_input();
-        self.flop
-            .input_limits()
-            .is_some_and(|(lo, hi)| (0..M).any(|i| u[i] <= lo[i] || u[i] >= hi[i]))
+        self.flop.last_clip().is_some()
     }
 }
 
@@ -149,5 +147,13 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for Integr
 
     fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
         self.flop.penalty_term_values(x, values)
+    }
+
+    fn input_limits(&self) -> Option<crate::controller::InputBox<M>> {
+        self.flop.input_limits()
+    }
+
+    fn last_clip(&self) -> Option<SVector<f64, M>> {
+        self.flop.last_clip()
     }
 }

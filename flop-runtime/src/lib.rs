@@ -68,7 +68,9 @@ pub mod supervised;
 pub mod tuning;
 pub mod validate;
 
-pub use controller::{Controller, FlopController, InputLinearisation, LocalModel};
+pub use controller::{
+    Controller, Estimate, FlopController, InputLinearisation, LocalModel, Saturation,
+};
 pub use error::FlopError;
 pub use estimator::{
     Ekf, EstimatorError, Innovation, LinearMeasurement, Measurement, Rates, StateMeasurement,

@@ -293,4 +293,12 @@ impl<P: Plant<N, M>, R: Reference<N>, const N: usize, const M: usize> Controller
     fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
         self.flop.penalty_term_values(x, values)
     }
+
+    fn input_limits(&self) -> Option<crate::controller::InputBox<M>> {
+        self.flop.input_limits()
+    }
+
+    fn last_clip(&self) -> Option<SVector<f64, M>> {
+        self.flop.last_clip()
+    }
 }

@@ -255,6 +255,22 @@ pub enum EstimatedError<E> {
         /// Its upper limit.
         upper: f64,
     },
+    /// The inner controller keeps an input within limits that the estimator's
+    /// ([`Estimated::with_input_limits`]) do not contain: the filter would predict with
+    /// an input the plant does not get.
+    #[error("the controller's limits of input {index}, [{controller_lower}, {controller_upper}], are not within the estimator's, [{lower}, {upper}]: set the limits once, on the controller (the estimator reads them), or make the controller's the tighter")]
+    InputLimitsDisagree {
+        /// Which input.
+        index: usize,
+        /// The controller's lower limit.
+        controller_lower: f64,
+        /// The controller's upper limit.
+        controller_upper: f64,
+        /// The estimator's lower limit.
+        lower: f64,
+        /// The estimator's upper limit.
+        upper: f64,
+    },
 }
 
 /// A controller that sees the plant only through its sensors; see the module doc.
@@ -290,11 +306,13 @@ where
         }
     }
 
-    /// The input limits the simulator saturates the input at (its `SimConfig::u_min`
-    /// and `u_max`): the estimator predicts under the saturated input, which is what the
-    /// plant receives. ±∞ is no limit; limits that hold no finite input (a NaN, lower
-    /// above upper, a lower limit of +∞) make every step an
-    /// [`EstimatedError::InvalidInputLimits`].
+    /// The input limits the actuators saturate the input at, when they are not the
+    /// inner controller's ([`Controller::input_limits`], which the estimator reads by
+    /// itself when these are ±∞, the default): the estimator predicts under the
+    /// saturated input, which is what the plant receives. ±∞ is no limit; limits that
+    /// hold no finite input (a NaN, lower above upper, a lower limit of +∞) make every
+    /// step an [`EstimatedError::InvalidInputLimits`], and a controller whose limits are
+    /// not within these an [`EstimatedError::InputLimitsDisagree`].
     pub fn with_input_limits(mut self, lower: SVector<f64, M>, upper: SVector<f64, M>) -> Self {
         self.limits = (lower, upper);
         self
@@ -321,6 +339,38 @@ where
     pub fn inner_mut(&mut self) -> &mut C {
         &mut self.inner
     }
+
+    /// The limits the filter's prediction saturates the input at: its own, or the inner
+    /// controller's when its own are all ±∞; checked.
+    fn limits(&self) -> Result<crate::controller::InputBox<M>, EstimatedError<C::Error>> {
+        let (lower, upper) = self.limits;
+        for index in 0..M {
+            let (lo, hi) = (lower[index], upper[index]);
+            if !(lo <= hi && lo < f64::INFINITY && hi > f64::NEG_INFINITY) {
+                return Err(EstimatedError::InvalidInputLimits {
+                    index,
+                    lower: lo,
+                    upper: hi,
+                });
+            }
+        }
+        let unset = lower.iter().all(|&v| v == f64::NEG_INFINITY)
+            && upper.iter().all(|&v| v == f64::INFINITY);
+        match self.inner.input_limits() {
+            None => Ok((lower, upper)),
+            Some(limits) if unset => Ok(limits),
+            Some((lo, hi)) => match (0..M).find(|&i| !(lo[i] >= lower[i] && hi[i] <= upper[i])) {
+                Some(index) => Err(EstimatedError::InputLimitsDisagree {
+                    index,
+                    controller_lower: lo[index],
+                    controller_upper: hi[index],
+                    lower: lower[index],
+                    upper: upper[index],
+                }),
+                None => Ok((lower, upper)),
+            },
+        }
+    }
 }
 
 impl<C, P, F, const N: usize, const M: usize> Controller<N, M> for Estimated<C, P, F, N, M>
@@ -333,17 +383,7 @@ where
 
     fn control(&mut self, t: f64, x: &SVector<f64, N>) -> Result<SVector<f64, M>, Self::Error> {
         // Checked before the filter moves, so that a refused step changes nothing.
-        let (lower, upper) = &self.limits;
-        for index in 0..M {
-            let (lo, hi) = (lower[index], upper[index]);
-            if !(lo <= hi && lo < f64::INFINITY && hi > f64::NEG_INFINITY) {
-                return Err(EstimatedError::InvalidInputLimits {
-                    index,
-                    lower: lo,
-                    upper: hi,
-                });
-            }
-        }
+        let (lower, upper) = self.limits()?;
         if let Some((t_last, u_last)) = self.last {
             if t > t_last {
                 self.ekf.predict(&u_last, t - t_last)?;
@@ -370,10 +410,25 @@ where
             .inner
             .control(t, &estimate)
             .map_err(EstimatedError::Controller)?;
-        let (lower, upper) = &self.limits;
-        let applied = u.zip_zip_map(lower, upper, |v, lo, hi| v.max(lo).min(hi));
+        let applied = u.zip_zip_map(&lower, &upper, |v, lo, hi| v.max(lo).min(hi));
         self.last = Some((t, applied));
         Ok(u)
+    }
+
+    fn input_limits(&self) -> Option<crate::controller::InputBox<M>> {
+        self.inner.input_limits()
+    }
+
+    fn last_clip(&self) -> Option<SVector<f64, M>> {
+        self.inner.last_clip()
+    }
+
+    fn estimate(&self) -> Option<crate::controller::Estimate<N>> {
+        let p = self.ekf.covariance();
+        Some(crate::controller::Estimate {
+            mean: *self.ekf.estimate(),
+            std_dev: SVector::from_fn(|i, _| p[(i, i)].max(0.0).sqrt()),
+        })
     }
 
     fn phase(&self) -> usize {

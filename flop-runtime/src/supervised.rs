@@ -81,4 +81,16 @@ where
     fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
         self.inner.penalty_term_values(x, values)
     }
+
+    fn input_limits(&self) -> Option<crate::controller::InputBox<M>> {
+        self.inner.input_limits()
+    }
+
+    fn last_clip(&self) -> Option<SVector<f64, M>> {
+        self.inner.last_clip()
+    }
+
+    fn estimate(&self) -> Option<crate::controller::Estimate<N>> {
+        self.inner.estimate()
+    }
 }

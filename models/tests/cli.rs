@@ -458,6 +458,12 @@ fn bad_files_are_refused_at_their_line_column_and_key_and_write_nothing() {
         "1:9: key `pilot`",
         "line-of-sight",
     );
+    bad_file(
+        "car",
+        "scenario = \"parked\"\nsaturation = \"squash\"\n",
+        "2:14: key `saturation`",
+        "`clamp`, `scale`, `scale-apart`",
+    );
     // An unknown base scenario, and a base that --scenario contradicts.
     bad_file(
         "rocket",

@@ -13,7 +13,7 @@
 use flop_runtime::sensors::{Estimated, Sensor};
 use flop_runtime::{
     plant, simulate, Controller, CostSpec, Ekf, FlopController, FlopError, Integral, Plant, Rates,
-    SMatrix, SVector, SimConfig, StateMeasurement, Trajectory,
+    SMatrix, SVector, Saturation, SimConfig, StateMeasurement, Trajectory,
 };
 
 plant! {
@@ -34,6 +34,15 @@ plant! {
             g: 9.81,
             /// Viscous friction at each joint, N m s.
             friction: 0.05,
+            /// The obstacle's weight (0: no obstacle; the term is then skipped).
+            w_obs: 0.0,
+            /// The obstacle's centre, m.
+            ox: 0.55,
+            oy: 0.45,
+            /// The obstacle's radius, m.
+            radius: 0.08,
+            /// How far outside the radius the obstacle is felt, m.
+            reach: 0.05,
         }
         state {
             /// Shoulder angle from the horizontal, rad.
@@ -85,6 +94,13 @@ plant! {
             // s² + (Δτ Q_v/ρ) s + Δτ² Q_p/ρ: about a double pole at −12 rad/s here.
             Q = diag(14400.0, 14400.0, 240.0, 240.0, 0.0, 0.0);
             R = diag(1.0, 1.0);
+            // The tip kept off a disc: a wall that grows as e^{−(gap / reach)}, gap the
+            // tip's distance from the disc's edge, squared out of the square root.
+            let tx = l1 * q1.cos() + l2 * (q1 + q2).cos();
+            let ty = l1 * q1.sin() + l2 * (q1 + q2).sin();
+            let dx = tx - ox;
+            let dy = ty - oy;
+            penalty obstacle = w_obs * (-(dx * dx + dy * dy - radius * radius) / (2.0 * radius * reach)).exp();
             dtau = 0.1;
         }
     }
@@ -142,15 +158,29 @@ pub struct Reach {
     pub tip_error: f64,
     /// The estimated disturbance torques at the end, N m.
     pub disturbance: [f64; 2],
+    /// The tip's least distance from the obstacle's edge over the run, m (negative: it
+    /// went in); measured to the parameters' disc when there is no obstacle.
+    pub clearance: f64,
 }
 
 /// Why a reach could not be flown.
 pub type ReachError = Box<dyn std::error::Error>;
 
+/// A disc the tip must keep off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Its centre, m.
+    pub centre: [f64; 2],
+    /// Its radius, m.
+    pub radius: f64,
+    /// The penalty's weight.
+    pub weight: f64,
+}
+
 /// Takes the tip of `truth` (the real arm, whose parameters may differ from the model's
 /// [`Arm::default`]) from rest at `start` (joint angles) to the tip position `goal`,
 /// in `seconds`, through the encoders (seeded by `seed`) and the EKF, with the torque
-/// limits.
+/// limits clamped input by input.
 pub fn reach(
     truth: &Arm,
     start: [f64; 2],
@@ -159,18 +189,55 @@ pub fn reach(
     compensation: Compensation,
     seed: u64,
 ) -> Result<Reach, ReachError> {
-    let model = Arm::default();
+    reach_past(
+        truth,
+        start,
+        goal,
+        seconds,
+        compensation,
+        seed,
+        None,
+        Saturation::Clamp,
+    )
+}
+
+/// [`reach`] past `obstacle` (known to the controller's model and to the truth), the
+/// torque limits brought back by `saturation`.
+#[allow(clippy::too_many_arguments)] // reach's, and the two things this one varies
+pub fn reach_past(
+    truth: &Arm,
+    start: [f64; 2],
+    goal: [f64; 2],
+    seconds: f64,
+    compensation: Compensation,
+    seed: u64,
+    obstacle: Option<Obstacle>,
+    saturation: Saturation,
+) -> Result<Reach, ReachError> {
+    let mut model = Arm::default();
+    let mut truth = *truth;
+    if let Some(o) = obstacle {
+        for arm in [&mut model, &mut truth] {
+            arm.params.ox = o.centre[0];
+            arm.params.oy = o.centre[1];
+            arm.params.radius = o.radius;
+            arm.params.w_obs = o.weight;
+        }
+    }
+    let truth = &truth;
     let joints = joints_for(&model, goal[0], goal[1]).ok_or("the goal is out of reach")?;
     let cost = weights_at(&model, joints);
     let (lower, upper) = limits();
     let mut flop = FlopController::new(model, cost)?;
     flop.set_input_limits(lower, upper)?;
+    flop.set_saturation(saturation);
     match compensation {
         Compensation::Integral(time_constant) => {
             let joints = [true, true, false, false, false, false];
             let integral = Integral::new(flop, joints, time_constant)?;
             fly(
                 truth,
+                model,
                 integral,
                 &cost,
                 start,
@@ -180,9 +247,17 @@ pub fn reach(
                 seed,
             )
         }
-        Compensation::Disturbance | Compensation::None => {
-            fly(truth, flop, &cost, start, goal, seconds, compensation, seed)
-        }
+        Compensation::Disturbance | Compensation::None => fly(
+            truth,
+            model,
+            flop,
+            &cost,
+            start,
+            goal,
+            seconds,
+            compensation,
+            seed,
+        ),
     }
 }
 
@@ -191,6 +266,7 @@ pub fn reach(
 #[allow(clippy::too_many_arguments)] // reach's arguments, and the controller it built
 fn fly<C: Controller<6, 2, Error = FlopError>>(
     truth: &Arm,
+    model: Arm,
     controller: C,
     cost: &CostSpec<6, 2>,
     start: [f64; 2],
@@ -199,9 +275,6 @@ fn fly<C: Controller<6, 2, Error = FlopError>>(
     compensation: Compensation,
     seed: u64,
 ) -> Result<Reach, ReachError> {
-    let model = Arm::default();
-    let (lower, upper) = limits();
-
     // Two 14-bit encoders at 1 kHz: the reading's noise is a count's quantisation, of
     // standard deviation one count over √12.
     let noise = ENCODER_COUNT / 12f64.sqrt();
@@ -240,21 +313,30 @@ fn fly<C: Controller<6, 2, Error = FlopError>>(
             }
             Ok(())
         },
-    )
-    .with_input_limits(lower, upper);
+    );
 
+    // The torque limits are set once, on the controller: the filter and the simulator
+    // read them from it.
     let mut config = SimConfig::new(seconds, 1.0 / RATE);
     config.control_period = 1.0 / RATE;
-    config.u_min = lower;
-    config.u_max = upper;
     let trajectory = simulate(truth, &mut controller, x0, cost, &SVector::zeros(), &config)
         .map_err(|failure| failure.error.to_string())?;
     let end = trajectory.x.last().ok_or("an empty trajectory")?;
     let [x, y] = tip(truth, end[0], end[1]);
     let estimate = controller.estimator().estimate();
+    let p = &truth.params;
+    let clearance = trajectory
+        .x
+        .iter()
+        .map(|s| {
+            let [x, y] = tip(truth, s[0], s[1]);
+            (x - p.ox).hypot(y - p.oy) - p.radius
+        })
+        .fold(f64::INFINITY, f64::min);
     Ok(Reach {
         tip_error: (x - goal[0]).hypot(y - goal[1]),
         disturbance: [estimate[4], estimate[5]],
+        clearance,
         trajectory,
     })
 }

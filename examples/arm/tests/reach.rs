@@ -160,3 +160,96 @@ fn a_goal_out_of_reach_is_an_error() {
     );
     assert!(far.is_err());
 }
+
+/// A long reach, from below the horizontal to the goal, past a disc beside the path.
+const FAR_START: [f64; 2] = [-0.4, 0.9];
+const DISC: arm::Obstacle = arm::Obstacle {
+    centre: [0.66, 0.57],
+    radius: 0.04,
+    weight: 1000.0,
+};
+
+/// The largest distance of the shoulder from its goal angle over the run, rad.
+fn widest_swing(run: &arm::Reach) -> f64 {
+    run.trajectory
+        .x
+        .iter()
+        .map(|x| (x[0] - GOAL_JOINTS[0]).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_long_reach_past_a_disc_keeps_its_direction_when_scaled_and_whirls_when_clamped() {
+    use flop_runtime::Saturation;
+    // The disc, its weight and the start were chosen on seed 7; seeds 1-3 here.
+    for seed in 1..=3 {
+        let model = Arm::default();
+        let go = |saturation| {
+            arm::reach_past(
+                &model,
+                FAR_START,
+                goal(),
+                4.0,
+                Compensation::Disturbance,
+                seed,
+                Some(DISC),
+                saturation,
+            )
+            .unwrap()
+        };
+        let scaled = go(Saturation::Scale);
+        assert!(
+            scaled.clearance > 0.02,
+            "seed {seed}: scaled, {:.3} m from the disc",
+            scaled.clearance
+        );
+        assert!(scaled.tip_error < 1e-3, "seed {seed}: {}", scaled.tip_error);
+        assert!(
+            widest_swing(&scaled) < 1.0,
+            "seed {seed}: {}",
+            widest_swing(&scaled)
+        );
+        // The clamp cuts each torque on its own: the push turns, the arm swings round
+        // its shoulder more than half a turn before it comes back.
+        let clamped = go(Saturation::Clamp);
+        assert!(
+            widest_swing(&clamped) > std::f64::consts::PI,
+            "seed {seed}: {}",
+            widest_swing(&clamped)
+        );
+    }
+}
+
+#[test]
+fn the_trajectory_records_the_estimate_and_what_the_limits_cut() {
+    let run = reach(&heavier(), START, goal(), 2.0, Compensation::Disturbance, 1).unwrap();
+    let traj = &run.trajectory;
+    assert!(traj.estimated());
+    let last = traj.estimate.last().unwrap();
+    assert_eq!([last.mean[4], last.mean[5]], run.disturbance);
+    // The disturbances' uncertainty falls from the filter's first guess (5 N m).
+    assert_eq!(traj.estimate[0].std_dev[4], 5.0);
+    assert!(last.std_dev[4] < 0.5, "{}", last.std_dev[4]);
+    // The first step asks for more shoulder torque than the motor has.
+    assert!(traj.limited());
+    assert!(traj.asked[0][0] > TORQUE_LIMITS[0] && traj.command[0][0] == TORQUE_LIMITS[0]);
+    let mut csv = Vec::new();
+    traj.write_csv(
+        &mut csv,
+        &<Arm as flop_runtime::Plant<6, 2>>::STATE_NAMES,
+        &["tau1", "tau2"],
+    )
+    .unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.ends_with(",q1_est,q2_est,w1_est,w2_est,d1_est,d2_est,q1_sd,q2_sd,w1_sd,w2_sd,d1_sd,d2_sd,tau1_asked,tau2_asked"),
+        "{header}"
+    );
+    let row: Vec<&str> = text.lines().last().unwrap().split(',').collect();
+    assert_eq!(row.len(), header.split(',').count());
+    assert_eq!(
+        row[row.len() - 2 - 12 + 4].parse::<f64>().unwrap(),
+        run.disturbance[0]
+    );
+}

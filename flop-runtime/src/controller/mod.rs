@@ -14,15 +14,19 @@
 //! parameters, cost); `linearisation` is the per-step linearisation of h(x)·u;
 //! `costate` is the one guarded costate solve (the plant's planned elimination when
 //! its pivots are sound, else the pivoted solve, which also diagnoses a non-finite
-//! model). The derivations, and the signs the thesis gets wrong, are in
+//! model); `saturation` brings an input back into its limits (per input, or as a
+//! whole); `disturbance` makes the target follow the disturbance states. The derivations, and the signs the thesis gets wrong, are in
 //! `docs/theory.md`.
 
 mod changes;
+#[cfg(feature = "std")]
+mod clipped;
 mod costate;
 mod disturbance;
 mod input_penalty;
 mod linearisation;
 mod plain;
+mod saturation;
 mod setup;
 mod weighted;
 
@@ -34,8 +38,25 @@ use crate::input_solve::{NewtonSettings, SolveReport};
 use crate::linalg;
 use crate::plant::{CostSpec, Plant};
 
+#[cfg(feature = "std")]
+pub use clipped::Push;
 pub use costate::{SINGULAR_PIVOT_RATIO, STRUCTURED_PIVOT_RATIO};
 pub use linearisation::{InputLinearisation, LocalModel};
+pub use saturation::Saturation;
+
+/// Input limits as (lower, upper), each entry's interval holding a finite input.
+pub type InputBox<const M: usize> = (SVector<f64, M>, SVector<f64, M>);
+
+/// What a controller that sees the plant through an estimator believes: the estimate
+/// and the standard deviation of each of its entries (the square roots of the
+/// covariance's diagonal). The simulator records it with every sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate<const N: usize> {
+    /// The estimated state.
+    pub mean: SVector<f64, N>,
+    /// Each entry's standard deviation.
+    pub std_dev: SVector<f64, N>,
+}
 use setup::{InputReference, Law, Operating, Tuning};
 
 /// A feedback controller: the simulator's view of FLOP, LQR and the others.
@@ -64,6 +85,27 @@ pub trait Controller<const N: usize, const M: usize> {
     fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
         let _ = (x, values);
     }
+
+    /// The limits (lower, upper) the controller keeps its input in, if it has any: the
+    /// one input-limit setting that an [`Estimated`](crate::sensors::Estimated)
+    /// controller's filter and the simulator read (or refuse, when theirs disagree).
+    fn input_limits(&self) -> Option<InputBox<M>> {
+        None
+    }
+
+    /// The input the law asked for at the last step, when the controller's limits
+    /// changed it (`None` when they did not, or it has none). The simulator records
+    /// it, so that a run shows which limits acted and by how much.
+    fn last_clip(&self) -> Option<SVector<f64, M>> {
+        None
+    }
+
+    /// The controller's estimate of the state, for one that sees the plant through an
+    /// estimator ([`Estimated`](crate::sensors::Estimated)); `None` for one that is
+    /// given the state.
+    fn estimate(&self) -> Option<Estimate<N>> {
+        None
+    }
 }
 
 /// A controller borrowed, `&mut dyn Controller` among them: the simulator takes it as
@@ -85,6 +127,18 @@ impl<C: Controller<N, M> + ?Sized, const N: usize, const M: usize> Controller<N,
 
     fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
         (**self).penalty_term_values(x, values)
+    }
+
+    fn input_limits(&self) -> Option<InputBox<M>> {
+        (**self).input_limits()
+    }
+
+    fn last_clip(&self) -> Option<SVector<f64, M>> {
+        (**self).last_clip()
+    }
+
+    fn estimate(&self) -> Option<Estimate<N>> {
+        (**self).estimate()
     }
 }
 
@@ -141,6 +195,12 @@ pub struct FlopController<P, const N: usize, const M: usize> {
     input_limits: Option<(SVector<f64, M>, SVector<f64, M>)>,
     /// A bound on the norm of some inputs (which, and the radius), if any.
     input_norm_limit: Option<([bool; M], f64)>,
+    /// How an input outside `input_limits` is brought back.
+    saturation: Saturation,
+    /// Which group each input is scaled with ([`Saturation::Scale`]).
+    saturation_groups: [u8; M],
+    /// The last step's input before the box, when the box changed it.
+    last_clip: Option<SVector<f64, M>>,
 }
 
 impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
@@ -200,6 +260,9 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
             last_report: None,
             input_limits: None,
             input_norm_limit: None,
+            saturation: Saturation::Clamp,
+            saturation_groups: [0; M],
+            last_clip: None,
         })
     }
 
@@ -259,10 +322,46 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
         &self.last_input
     }
 
-    /// The limits the controller clamps its input to ([`FlopController::set_input_limits`]),
-    /// if set.
-    pub fn input_limits(&self) -> Option<&(SVector<f64, M>, SVector<f64, M>)> {
-        self.input_limits.as_ref()
+    /// The limits the controller keeps its input in ([`FlopController::set_input_limits`]),
+    /// if set: (lower, upper).
+    pub fn input_limits(&self) -> Option<InputBox<M>> {
+        self.input_limits
+    }
+
+    /// How an input outside the limits is brought back (the clamp by default).
+    pub fn saturation(&self) -> Saturation {
+        self.saturation
+    }
+
+    /// Sets how an input outside the limits is brought back: per input
+    /// ([`Saturation::Clamp`]) or as a whole, keeping the push's direction
+    /// ([`Saturation::Scale`]).
+    pub fn set_saturation(&mut self, saturation: Saturation) {
+        self.saturation = saturation;
+    }
+
+    /// Groups the inputs for [`Saturation::Scale`]: inputs of one group (`groups[i]`,
+    /// any label below M) are scaled together, each group on its own. For inputs that
+    /// serve separate tasks (a car's steering, and its torques that hold the speed):
+    /// one group would let a saturated torque shrink the steering too. All in one
+    /// group by default.
+    pub fn set_saturation_groups(&mut self, groups: [u8; M]) -> Result<(), FlopError> {
+        if let Some(i) = (0..M).find(|&i| groups[i] as usize >= M) {
+            return Err(FlopError::SettingOutOfRange {
+                what: "a saturation group",
+                value: f64::from(groups[i]),
+                allowed: "a label below the number of inputs",
+            });
+        }
+        self.saturation_groups = groups;
+        Ok(())
+    }
+
+    /// The last step's input as the law asked for it, when the limits changed it
+    /// (`None` when the last input was within them, or before the first step); the
+    /// input given is [`FlopController::last_input`].
+    pub fn last_clip(&self) -> Option<SVector<f64, M>> {
+        self.last_clip
     }
 
     /// How the last input-penalty solve went (`None` for the other laws).
@@ -365,14 +464,20 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
             }
             None => u,
         };
-        let u = match &self.input_limits {
-            // max then min, not `clamp`: the limits were checked when set, and this
-            // keeps the step free of `clamp`'s panic path.
-            Some((lower, upper)) => u.zip_zip_map(lower, upper, |v, lo, hi| v.max(lo).min(hi)),
+        let kept = match &self.input_limits {
+            Some((lower, upper)) => saturation::saturate(
+                self.saturation,
+                &self.saturation_groups,
+                u,
+                &self.point.u_target,
+                lower,
+                upper,
+            ),
             None => u,
         };
-        self.last_input = u;
-        u
+        self.last_clip = (kept != u).then_some(u);
+        self.last_input = kept;
+        kept
     }
 
     /// Forgets the last input (the warm start and re-linearisation point): the next
@@ -380,6 +485,7 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     pub fn reset(&mut self) {
         self.last_input = self.point.u_target;
         self.last_report = None;
+        self.last_clip = None;
     }
 }
 
@@ -392,6 +498,14 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for FlopCo
 
     fn penalty_terms(&self) -> &'static [&'static str] {
         P::PENALTY_TERMS
+    }
+
+    fn input_limits(&self) -> Option<InputBox<M>> {
+        self.input_limits
+    }
+
+    fn last_clip(&self) -> Option<SVector<f64, M>> {
+        self.last_clip
     }
 
     fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {

@@ -37,7 +37,11 @@ pub struct SimConfig<const M: usize> {
     pub step: f64,
     /// Integration scheme.
     pub integrator: Integrator,
-    /// Lower input limits (saturation); `-inf` for none.
+    /// Lower input limits (the actuator's saturation); `-inf` for none. With every
+    /// limit ±∞ (the default) the run saturates at the controller's own limits
+    /// ([`Controller::input_limits`](crate::Controller::input_limits)), if it has
+    /// any; a controller whose limits are not within these is refused
+    /// ([`SimError::InputLimitsDisagree`]).
     pub u_min: SVector<f64, M>,
     /// Upper input limits; `+inf` for none.
     pub u_max: SVector<f64, M>,
@@ -175,6 +179,23 @@ pub enum SimError<E = FlopError> {
     Diverged {
         /// Time of the failure.
         t: f64,
+    },
+    /// The controller keeps an input within limits that the simulator's
+    /// ([`SimConfig::u_min`], [`SimConfig::u_max`]) do not contain: it would ask for
+    /// inputs the actuator cannot give, and a filter predicting with the controller's
+    /// input would not see what the plant gets.
+    #[error("the controller's limits of input {index}, [{controller_lower}, {controller_upper}], are not within the simulator's, [{lower}, {upper}]: set the limits once (on the controller; the simulator reads them when its own are ±∞), or make the controller's the tighter")]
+    InputLimitsDisagree {
+        /// Which input.
+        index: usize,
+        /// The controller's lower limit.
+        controller_lower: f64,
+        /// The controller's upper limit.
+        controller_upper: f64,
+        /// The simulator's lower limit.
+        lower: f64,
+        /// The simulator's upper limit.
+        upper: f64,
     },
 }
 

@@ -138,6 +138,35 @@ where
     }
 }
 
+/// The limits the run saturates the input at: the simulator's own, or the
+/// controller's (its one input-limit setting) when the simulator's are all ±∞. A
+/// controller whose box is not within the simulator's is refused.
+fn actuator_limits<E, const M: usize>(
+    config: &SimConfig<M>,
+    controller: Option<crate::controller::InputBox<M>>,
+) -> Result<crate::controller::InputBox<M>, SimError<E>> {
+    let unset = config.u_min.iter().all(|&v| v == f64::NEG_INFINITY)
+        && config.u_max.iter().all(|&v| v == f64::INFINITY);
+    match controller {
+        None => Ok((config.u_min, config.u_max)),
+        Some(limits) if unset => Ok(limits),
+        Some((lo, hi)) => {
+            for index in 0..M {
+                if !(lo[index] >= config.u_min[index] && hi[index] <= config.u_max[index]) {
+                    return Err(SimError::InputLimitsDisagree {
+                        index,
+                        controller_lower: lo[index],
+                        controller_upper: hi[index],
+                        lower: config.u_min[index],
+                        upper: config.u_max[index],
+                    });
+                }
+            }
+            Ok((config.u_min, config.u_max))
+        }
+    }
+}
+
 /// The closed loop of [`simulate_with`], each sample handed to `recorder` as it is
 /// made (a [`Trajectory`], or a closure that streams or decimates): nothing is
 /// allocated per step, and the run's length is bounded only by 2⁵³ steps. A recorder
@@ -162,6 +191,7 @@ where
     let per_period = config.steps_per_period()?;
     let steps = config.steps()?;
     extras.check()?;
+    let (u_min, u_max) = actuator_limits(config, controller.input_limits())?;
     if x0.iter().any(|v| !v.is_finite()) {
         return Err(SimError::Diverged { t: config.start });
     }
@@ -179,6 +209,8 @@ where
     let mut j = 0.0;
     let mut command = SVector::<f64, M>::zeros();
     let mut applied = SVector::<f64, M>::zeros();
+    let mut asked = SVector::<f64, M>::zeros();
+    let mut estimate = None;
     for k in 0..=steps {
         let t = config.start + k as f64 * config.step;
         for (done, d) in impulses_done.iter_mut().zip(&extras.disturbances) {
@@ -199,7 +231,11 @@ where
             let raw = controller
                 .control(t, &measured)
                 .map_err(|source| SimError::Controller { t, source })?;
-            command = raw.zip_zip_map(&config.u_min, &config.u_max, |v, lo, hi| v.max(lo).min(hi));
+            command = raw.zip_zip_map(&u_min, &u_max, |v, lo, hi| v.max(lo).min(hi));
+            // What the law asked for before the controller's own limits; and where
+            // only the simulator's acted, the controller's output.
+            asked = controller.last_clip().unwrap_or(raw);
+            estimate = controller.estimate();
             for jx in 0..M {
                 if !(extras.actuator_lag[jx] > 0.0) {
                     applied[jx] = command[jx];
@@ -217,6 +253,8 @@ where
             cost: j,
             phase: controller.phase(),
             penalty_terms: &terms[..term_count],
+            asked,
+            estimate,
         });
         if k == steps || recorder.finished() {
             break;

@@ -5,6 +5,8 @@ use std::io::Write;
 
 use nalgebra::SVector;
 
+use crate::controller::Estimate;
+
 /// The most penalty terms the simulator records per sample (the first ones in the
 /// controller's [`crate::Controller::penalty_terms`] order).
 pub const MAX_RECORDED_TERMS: usize = 16;
@@ -28,6 +30,13 @@ pub struct Sample<'a, const N: usize, const M: usize> {
     /// ([`crate::Controller::penalty_term_values`], named by [`crate::Controller::penalty_terms`]; at
     /// most [`MAX_RECORDED_TERMS`]).
     pub penalty_terms: &'a [f64],
+    /// The input the controller's law asked for, before the controller's own limits
+    /// ([`crate::Controller::last_clip`]; the controller's output where its limits did
+    /// not act), held like `command`.
+    pub asked: SVector<f64, M>,
+    /// The controller's estimate of the state, held from the last control period
+    /// ([`crate::Controller::estimate`]; `None` for a controller given the state).
+    pub estimate: Option<Estimate<N>>,
 }
 
 /// Where a run's samples go: one call per integrator step (and one at the end).
@@ -75,6 +84,13 @@ pub struct Trajectory<const N: usize, const M: usize> {
     /// `penalty_terms[k * names.len()..(k + 1) * names.len()]`
     /// ([`Trajectory::penalty_term`] gives one term's series).
     pub penalty_terms: Vec<f64>,
+    /// The input the law asked for at each time, before the controller's limits
+    /// (equal to `command` wherever no limit acted): where it differs from `command`,
+    /// a limit cut it.
+    pub asked: Vec<SVector<f64, M>>,
+    /// The controller's estimate at each time (its mean and standard deviations), for
+    /// a controller that has one ([`crate::Controller::estimate`]); empty otherwise.
+    pub estimate: Vec<Estimate<N>>,
 }
 
 impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
@@ -89,6 +105,8 @@ impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
             angle_states: [false; N],
             penalty_term_names: &[],
             penalty_terms: Vec::new(),
+            asked: Vec::new(),
+            estimate: Vec::new(),
         }
     }
 }
@@ -102,6 +120,10 @@ impl<const N: usize, const M: usize> Recorder<N, M> for Trajectory<N, M> {
         self.cost.push(sample.cost);
         self.phase.push(sample.phase);
         self.penalty_terms.extend_from_slice(sample.penalty_terms);
+        self.asked.push(sample.asked);
+        if let Some(estimate) = sample.estimate {
+            self.estimate.push(estimate);
+        }
     }
 }
 
@@ -123,7 +145,19 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
             angle_states,
             penalty_term_names,
             penalty_terms: Vec::with_capacity(samples.saturating_mul(penalty_term_names.len())),
+            asked: Vec::with_capacity(samples),
+            estimate: Vec::new(),
         }
+    }
+
+    /// Whether a limit cut the law's input at some time (`asked` ≠ `command`).
+    pub fn limited(&self) -> bool {
+        self.asked.iter().zip(&self.command).any(|(a, c)| a != c)
+    }
+
+    /// Whether every sample carries the controller's estimate.
+    pub fn estimated(&self) -> bool {
+        !self.t.is_empty() && self.estimate.len() == self.t.len()
     }
 
     /// The recorded series of the penalty term `name`, one value per sample; `None` if
@@ -167,8 +201,11 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
         }
     }
 
-    /// Writes the run as CSV: a header `t,<states>,<inputs>,J,phase` and one column
-    /// `g_<name>` per recorded penalty term, then one row per sample.
+    /// Writes the run as CSV: a header `t,<states>,<inputs>,J,phase`, one column
+    /// `g_<name>` per recorded penalty term, then, when the controller had an estimate,
+    /// `<state>_est` and `<state>_sd` per state (the estimate and its standard
+    /// deviation), and when a limit cut the law's input, `<input>_asked` per input (what
+    /// the law asked for); then one row per sample.
     ///
     /// Hand-written rather than with the `csv` crate: the columns are plain numbers and
     /// names without separators, so no quoting is ever needed.
@@ -184,6 +221,14 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
         header.push("J".into());
         header.push("phase".into());
         header.extend(self.penalty_term_names.iter().map(|n| format!("g_{n}")));
+        let (estimated, limited) = (self.estimated(), self.limited());
+        if estimated {
+            header.extend(state_names.iter().map(|s| format!("{s}_est")));
+            header.extend(state_names.iter().map(|s| format!("{s}_sd")));
+        }
+        if limited {
+            header.extend(input_names.iter().map(|s| format!("{s}_asked")));
+        }
         writeln!(out, "{}", header.join(","))?;
         let width = self.penalty_term_names.len();
         for k in 0..self.t.len() {
@@ -195,6 +240,17 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
             write!(out, ",{},{phase}", self.cost[k])?;
             for v in self.penalty_terms.iter().skip(k * width).take(width) {
                 write!(out, ",{v}")?;
+            }
+            if estimated {
+                let e = &self.estimate[k];
+                for v in e.mean.iter().chain(e.std_dev.iter()) {
+                    write!(out, ",{v}")?;
+                }
+            }
+            if limited {
+                for v in self.asked[k].iter() {
+                    write!(out, ",{v}")?;
+                }
             }
             writeln!(out)?;
         }

@@ -14,7 +14,9 @@ use std::cell::RefCell;
 use flop_runtime::estimator::{Ekf, Rates};
 use flop_runtime::sensors::Estimated;
 use flop_runtime::supervised::Supervised;
-use flop_runtime::{simulate, FlopController, FlopError, Plant, SVector, SimError, Trajectory};
+use flop_runtime::{
+    simulate, FlopController, FlopError, Plant, SVector, Saturation, SimError, Trajectory,
+};
 
 use super::bike::Bike;
 use super::bike::{config, flop, straight, M, N};
@@ -76,6 +78,12 @@ pub struct Tuning {
     /// The lowest speed (m/s) at which the yielding car approaches its stop line (the
     /// runner's path less the margin), where it stands.
     pub yield_floor: f64,
+    /// How a command outside the actuators' limits is brought back: per input (the
+    /// thesis's runs), or as a whole, keeping the direction of the law's push.
+    pub saturation: Saturation,
+    /// With [`Saturation::Scale`], which commands are scaled together
+    /// (`FlopController::set_saturation_groups`): steering, rear and front torque.
+    pub saturation_groups: [u8; M],
 }
 
 /// The tuning of the scenarios, found by the scans in `docs/models/car.md`.
@@ -94,6 +102,8 @@ pub const TUNING: Tuning = Tuning {
     yield_margin: 1.0,
     w_yield: 10.0,
     yield_floor: 2.0,
+    saturation: Saturation::Clamp,
+    saturation_groups: [0, 1, 1],
 };
 
 /// Where the other vehicle starts and how it moves, in the road's frame: `along` the
@@ -462,6 +472,10 @@ fn setup(scenario: &ObstacleScenario) -> Result<Setup, RunError> {
     let mut controller = flop(plant, cost).map_err(at_start)?;
     controller
         .set_input_limits(sim.u_min, sim.u_max)
+        .map_err(at_start)?;
+    controller.set_saturation(scenario.tuning.saturation);
+    controller
+        .set_saturation_groups(scenario.tuning.saturation_groups)
         .map_err(at_start)?;
     Ok(Setup {
         plant,

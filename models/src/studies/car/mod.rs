@@ -62,6 +62,31 @@ impl Obstacle {
     }
 }
 
+/// How a command outside the actuators' limits is brought back (the scenario key
+/// `saturation`): `flop_runtime::Saturation`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SaturationKey {
+    /// Each command clamped to its own limits (the thesis's runs).
+    Clamp,
+    /// The law's push scaled as a whole into the limits, its direction kept.
+    Scale,
+    /// The steering's push and the torques' scaled each on its own.
+    ScaleApart,
+}
+
+impl SaturationKey {
+    /// The runtime's setting, and the groups scaled together (steering, rear and front
+    /// torque).
+    pub fn saturation(self) -> (flop_runtime::Saturation, [u8; 3]) {
+        match self {
+            SaturationKey::Clamp => (flop_runtime::Saturation::Clamp, [0, 0, 0]),
+            SaturationKey::Scale => (flop_runtime::Saturation::Scale, [0, 0, 0]),
+            SaturationKey::ScaleApart => (flop_runtime::Saturation::Scale, [0, 1, 1]),
+        }
+    }
+}
+
 /// How the car sees in an obstacle scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -152,6 +177,8 @@ pub enum CarScenario {
         horizon: f64,
         /// The other vehicle.
         other: Placement,
+        /// How a command outside the limits is brought back.
+        saturation: SaturationKey,
     },
     /// Laps of a track under its plan.
     Laps {
@@ -310,6 +337,7 @@ pub fn defaults(name: &str) -> Option<CarScenario> {
             start_speed: built.start_speed,
             horizon: built.horizon,
             other: placement(obstacle.name())?,
+            saturation: SaturationKey::Clamp,
         })
     };
     let corner = |steering| CarScenario::Cornering {
@@ -513,10 +541,12 @@ impl Study for CarStudy {
                 start_speed,
                 horizon,
                 other,
+                saturation,
                 ..
             } => CarScenario::Obstacle {
                 obstacle: *obstacle,
                 sight: *sight,
+                saturation: *saturation,
                 // The seed the study's own campaigns give each run's sensors.
                 seed: run.base.wrapping_add(run.index) & (i64::MAX as u64),
                 start_speed: *start_speed,

@@ -27,6 +27,7 @@ pub(super) fn obstacle_scenario(s: &CarScenario) -> Result<ObstacleScenario, Stu
         start_speed,
         horizon,
         other,
+        saturation,
         ..
     } = s
     else {
@@ -39,6 +40,7 @@ pub(super) fn obstacle_scenario(s: &CarScenario) -> Result<ObstacleScenario, Stu
         .ok_or_else(|| StudyError::Run(format!("no obstacle scenario `{}`", obstacle.name())))?;
     built.start_speed = *start_speed;
     built.horizon = *horizon;
+    (built.tuning.saturation, built.tuning.saturation_groups) = saturation.saturation();
     other.apply(&mut built);
     Ok(built)
 }
@@ -132,10 +134,11 @@ pub(super) fn run(s: &CarScenario, out: &mut Output) -> Result<(), StudyError> {
             start_speed,
             horizon,
             other,
+            saturation,
         } => {
             let (built, (passage, estimate)) = obstacle_run(s)?;
             say!(
-                "car (thesis §3.5-3.6): obstacle scenario `{}`, {}, start {} m/s, other vehicle {} m/s, {} s",
+                "car (thesis §3.5-3.6): obstacle scenario `{}`, {}, start {} m/s, other vehicle {} m/s, {} s, commands {} at the limits",
                 obstacle.name(),
                 match sight {
                     Sight::Sensors => format!("through the sensors and the EKF (seed {seed})"),
@@ -143,7 +146,12 @@ pub(super) fn run(s: &CarScenario, out: &mut Output) -> Result<(), StudyError> {
                 },
                 shortest(*start_speed),
                 shortest(other.speed),
-                shortest(*horizon)
+                shortest(*horizon),
+                match saturation {
+                    super::SaturationKey::Clamp => "clamped input by input",
+                    super::SaturationKey::Scale => "scaled as a whole",
+                    super::SaturationKey::ScaleApart => "scaled, the steering apart from the torques,",
+                }
             );
             obstacle_summary(&passage);
             if let Some(((rms, worst), _)) = &estimate {
