@@ -122,6 +122,19 @@ enum Verb {
         #[arg(long, default_value_t = 40)]
         iterations: u64,
     },
+    /// A crate of your own: one `plant!`, a closed loop with a plot, a snapshot test of
+    /// its generated code, the profiles a control loop needs, and a README.
+    New {
+        /// The crate's name (lower-case letters, digits, `-`, `_`).
+        name: String,
+        /// Where to write it [default: ./NAME]; it must be new or empty.
+        #[arg(long)]
+        dir: Option<PathBuf>,
+        /// The flop checkout to depend on by path (the directory holding
+        /// flop-runtime) [default: the one this program was built from].
+        #[arg(long)]
+        flop: Option<PathBuf>,
+    },
     /// Print the code `plant!` generates, formatted: for a model's plant (a model's
     /// name, or a plant's), or for the plants of any Rust source file (`--file`).
     Expand {
@@ -253,6 +266,23 @@ fn expand(
     Ok(())
 }
 
+/// `new`: writes the crate and says what to do next.
+fn new_crate(name: &str, dir: Option<PathBuf>, flop: Option<PathBuf>) -> Result<(), StudyError> {
+    let dir = dir.unwrap_or_else(|| PathBuf::from(name));
+    let flop = flop.unwrap_or_else(crate::new_crate::default_flop);
+    let written =
+        crate::new_crate::create(name, &dir, &flop).map_err(|e| StudyError::New(e.to_string()))?;
+    say!("wrote the crate `{name}` in {}:", dir.display());
+    for file in &written {
+        say!("  {}", file.display());
+    }
+    say!(
+        "then: cd {} && cargo run --release && cargo test",
+        dir.display()
+    );
+    Ok(())
+}
+
 /// Carries out the command line `args` (without the program's name) over `studies`.
 /// Errors of the arguments themselves (clap's, with `--help` and `--version`) come
 /// back as `Err(clap::Error)`, for the caller to print and exit with.
@@ -271,6 +301,7 @@ where
     Ok(match cli.command {
         Verb::List => list(studies),
         Verb::Expand { name, file } => expand(studies, name.as_deref(), file.as_ref()),
+        Verb::New { name, dir, flop } => new_crate(&name, dir, flop),
         Verb::Run {
             scenario,
             print_config,

@@ -137,6 +137,9 @@ pub enum StudyError {
     /// `flop expand` could not read or expand the source.
     #[error("{0}")]
     Expand(String),
+    /// `new` could not write the crate.
+    #[error("new: {0}")]
+    New(String),
 }
 
 impl StudyError {

@@ -32,6 +32,7 @@ pub mod cli;
 pub mod error;
 pub mod expand;
 pub mod files;
+pub mod new_crate;
 pub mod output;
 pub mod plot;
 pub mod report;

@@ -1112,3 +1112,41 @@ fn the_study_programs_say_what_they_do_and_refuse_bad_arguments() {
     assert_eq!(none.status.code(), Some(2));
     assert!(text(&none.stderr).contains("at least 1"));
 }
+
+#[test]
+fn new_writes_a_crate_once_and_refuses_bad_names_and_full_directories() {
+    let dir = scratch("new-crate").join("my-plant");
+    let made = ok(&["new", "my-plant", "--dir", dir.to_str().unwrap()]);
+    assert!(made.contains("then: cd"), "{made}");
+    for file in [
+        "Cargo.toml",
+        "README.md",
+        "src/plant.rs",
+        "src/lib.rs",
+        "src/main.rs",
+        "tests/closed_loop.rs",
+        "tests/generated.rs",
+        "tests/snapshots/generated__generated_code.snap",
+    ] {
+        assert!(dir.join(file).is_file(), "no {file}");
+    }
+    let toml = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
+    assert!(toml.contains("name = \"my-plant\"") && toml.contains("[workspace]"));
+    assert!(toml.contains("opt-level = 1"), "{toml}");
+    let main = std::fs::read_to_string(dir.join("src/main.rs")).unwrap();
+    assert!(main.contains("use my_plant::{fly, Pendulum};"), "{main}");
+    // A second time: the directory is not empty.
+    let again = refused(&["new", "my-plant", "--dir", dir.to_str().unwrap()]);
+    assert!(again.contains("exists and is not empty"), "{again}");
+    let bad = refused(&["new", "My Plant", "--dir", dir.to_str().unwrap()]);
+    assert!(bad.contains("is not a crate name"), "{bad}");
+    let nowhere = refused(&[
+        "new",
+        "x",
+        "--dir",
+        dir.join("x").to_str().unwrap(),
+        "--flop",
+        "/nonexistent",
+    ]);
+    assert!(nowhere.contains("no flop checkout"), "{nowhere}");
+}
