@@ -155,7 +155,8 @@ pub struct StateMeasurement<const N: usize, const K: usize> {
 impl<const N: usize, const K: usize> StateMeasurement<N, K> {
     /// Reads the states `indices`, with independent noise of standard deviations
     /// `std_devs` (finite, > 0); a state that is an angle of `P` is compared modulo a
-    /// turn.
+    /// turn. The sizes follow from the plant and the arrays: name the plant alone,
+    /// `StateMeasurement::new::<Arm, _>([0, 1], [1e-3, 1e-3])`.
     pub fn new<P: Plant<N, M>, const M: usize>(
         indices: [usize; K],
         std_devs: [f64; K],

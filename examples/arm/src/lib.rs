@@ -278,7 +278,7 @@ fn fly<C: Controller<6, 2, Error = FlopError>>(
     // Two 14-bit encoders at 1 kHz: the reading's noise is a count's quantisation, of
     // standard deviation one count over √12.
     let noise = ENCODER_COUNT / 12f64.sqrt();
-    let encoders = StateMeasurement::<6, 2>::new::<Arm, 2>([0, 1], [noise, noise])?;
+    let encoders = StateMeasurement::new::<Arm, _>([0, 1], [noise, noise])?;
     let mut sensor = Sensor::new(encoders, RATE, seed)?
         .with_resolution(SVector::from([ENCODER_COUNT, ENCODER_COUNT]))?;
     let x0 = SVector::from([start[0], start[1], 0.0, 0.0, 0.0, 0.0]);
