@@ -54,6 +54,8 @@ pub mod lqr;
 pub mod math;
 #[cfg(feature = "std")]
 pub mod nmpc;
+pub mod outputs;
+pub mod paths;
 pub mod phases;
 pub mod plant;
 pub mod reference;
@@ -64,6 +66,7 @@ pub mod sensors;
 #[cfg(feature = "std")]
 pub mod sim;
 pub mod supervised;
+pub mod task_space;
 #[cfg(feature = "std")]
 pub mod tuning;
 pub mod validate;
@@ -84,6 +87,8 @@ pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
 #[cfg(feature = "std")]
 pub use nmpc::{Nmpc, NmpcError, NmpcReport, NmpcSettings};
+pub use outputs::{solve_output, Outputs};
+pub use paths::{BezierChain, MinimumJerk, Path, StatePath};
 pub use phases::{Phase, PhaseError, Schedule, Switch};
 pub use plant::{CostSpec, FusedEval, Pivots, Plant, PlantParams, Shift};
 pub use reference::{CubicBezier, Reference, Tracking, Waypoints};
@@ -94,4 +99,5 @@ pub use sim::{
     MAX_RECORDED_TERMS,
 };
 pub use supervised::Supervised;
+pub use task_space::{OutputPath, OutputWaypoints};
 pub use validate::check_cost;

@@ -23,9 +23,37 @@ use crate::controller::{Controller, FlopController, InputLinearisation};
 use crate::error::FlopError;
 use crate::plant::{CostSpec, Plant, PlantParams};
 
-/// When a phase ends.
-#[derive(Clone, Copy, Debug)]
-pub enum Switch<P: PlantParams, const N: usize> {
+/// A condition of your own on (t, x) and the controller's parameters, for
+/// [`Switch::When`]: any `Fn(f64, &SVector<f64, N>, &P::Params) -> bool` is one (a plain
+/// function, or a closure that captures what it compares with, such as a waypoint), and
+/// so is a type of your own that implements it.
+pub trait Condition<P: PlantParams, const N: usize> {
+    /// Whether the condition holds at time `t` in state `x`, the controller's
+    /// parameters being `params`.
+    fn holds(&self, t: f64, x: &SVector<f64, N>, params: &P::Params) -> bool;
+}
+
+impl<P, F, const N: usize> Condition<P, N> for F
+where
+    P: PlantParams,
+    F: Fn(f64, &SVector<f64, N>, &P::Params) -> bool,
+{
+    fn holds(&self, t: f64, x: &SVector<f64, N>, params: &P::Params) -> bool {
+        self(t, x, params)
+    }
+}
+
+/// The condition type of a [`Switch`] whose own conditions are plain functions (the
+/// default).
+pub type ConditionFn<P, const N: usize> =
+    fn(f64, &SVector<f64, N>, &<P as PlantParams>::Params) -> bool;
+
+/// When a phase ends. `W` is the type of the conditions of your own
+/// ([`Switch::When`]): plain functions by default; a closure (one type for the whole
+/// schedule: a function that returns the closure, called once per phase, gives one) or
+/// a type of yours that implements [`Condition`].
+#[derive(Clone, Copy)]
+pub enum Switch<P: PlantParams, const N: usize, W = ConditionFn<P, N>> {
     /// Never: the last phase.
     Never,
     /// At time t ≥ this, in seconds.
@@ -54,12 +82,54 @@ pub enum Switch<P: PlantParams, const N: usize> {
         weights: SVector<f64, N>,
     },
     /// A condition of your own on (t, x) and the controller's parameters now, such as
-    /// a pitch computed from a quaternion, or an altitude that depends on a speed and
-    /// a deceleration the phase has set.
-    When(fn(f64, &SVector<f64, N>, &P::Params) -> bool),
+    /// a pitch computed from a quaternion, an altitude that depends on a speed and a
+    /// deceleration the phase has set, or the tip near a waypoint the closure holds.
+    When(W),
+    /// Never made (it holds no value): it ties the plant's type to the switch, which
+    /// only the default condition type names otherwise.
+    #[doc(hidden)]
+    Unreachable(
+        core::convert::Infallible,
+        core::marker::PhantomData<fn() -> P>,
+    ),
 }
 
-impl<P: PlantParams, const N: usize> Switch<P, N> {
+impl<P: PlantParams, const N: usize, W> core::fmt::Debug for Switch<P, N, W> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Switch::Never => f.write_str("Never"),
+            Switch::AtTime(at) => f.debug_tuple("AtTime").field(at).finish(),
+            Switch::StateAbove { state, value } => f
+                .debug_struct("StateAbove")
+                .field("state", state)
+                .field("value", value)
+                .finish(),
+            Switch::StateBelow { state, value } => f
+                .debug_struct("StateBelow")
+                .field("state", state)
+                .field("value", value)
+                .finish(),
+            Switch::Near { radius, weights } => f
+                .debug_struct("Near")
+                .field("radius", radius)
+                .field("weights", weights)
+                .finish(),
+            Switch::When(_) => f.write_str("When(..)"),
+            Switch::Unreachable(never, _) => match *never {},
+        }
+    }
+}
+
+impl<P: PlantParams, const N: usize, W: Condition<P, N>> Switch<P, N, W> {
+    /// [`Switch::When`] with `condition`, a closure whose argument types are taken from
+    /// here (`Switch::when(move |t, x, _| x[0] > goal)`).
+    pub fn when(condition: W) -> Self
+    where
+        W: Fn(f64, &SVector<f64, N>, &P::Params) -> bool,
+    {
+        Switch::When(condition)
+    }
+
     /// Whether the switch holds at (t, x) for a phase with target `target`, the
     /// controller's parameters being `params`; `angles` are the plant's angle states.
     pub fn holds(
@@ -70,18 +140,19 @@ impl<P: PlantParams, const N: usize> Switch<P, N> {
         params: &P::Params,
         angles: &[bool; N],
     ) -> bool {
-        match *self {
+        match self {
             Switch::Never => false,
-            Switch::AtTime(at) => t >= at,
-            Switch::StateAbove { state, value } => x[state] >= value,
-            Switch::StateBelow { state, value } => x[state] <= value,
+            Switch::AtTime(at) => t >= *at,
+            Switch::StateAbove { state, value } => x[*state] >= *value,
+            Switch::StateBelow { state, value } => x[*state] <= *value,
             Switch::Near { radius, weights } => {
                 angles::state_error(x, target, angles)
-                    .component_mul(&weights)
+                    .component_mul(weights)
                     .norm()
-                    <= radius
+                    <= *radius
             }
-            Switch::When(condition) => condition(t, x, params),
+            Switch::When(condition) => condition.holds(t, x, params),
+            Switch::Unreachable(never, _) => match *never {},
         }
     }
 
@@ -90,6 +161,7 @@ impl<P: PlantParams, const N: usize> Switch<P, N> {
         let finite = |v: f64| v.is_finite();
         match *self {
             Switch::Never | Switch::When(_) => None,
+            Switch::Unreachable(never, _) => match never {},
             Switch::AtTime(at) => (!finite(at)).then_some("its time is not finite"),
             Switch::StateAbove { state, value } | Switch::StateBelow { state, value } => {
                 if state >= N {
@@ -106,9 +178,10 @@ impl<P: PlantParams, const N: usize> Switch<P, N> {
     }
 }
 
-/// One phase: a cost, how u_T is found, optionally parameter values, and when it ends.
-#[derive(Clone, Copy, Debug)]
-pub struct Phase<P: PlantParams, const N: usize, const M: usize> {
+/// One phase: a cost, how u_T is found, optionally parameter values, and when it ends
+/// (`W`: the type of its own conditions, see [`Switch`]).
+#[derive(Clone, Copy)]
+pub struct Phase<P: PlantParams, const N: usize, const M: usize, W = ConditionFn<P, N>> {
     /// A name for reports and plots.
     pub name: &'static str,
     /// The phase's cost: target, Q, S, R and Δτ.
@@ -120,19 +193,44 @@ pub struct Phase<P: PlantParams, const N: usize, const M: usize> {
     /// Parameter values the phase sets on entry (`None` keeps the plant's).
     pub params: Option<P::Params>,
     /// When the phase ends.
-    pub until: Switch<P, N>,
+    pub until: Switch<P, N, W>,
+}
+
+impl<P: PlantParams, const N: usize, const M: usize, W> core::fmt::Debug for Phase<P, N, M, W>
+where
+    P::Params: core::fmt::Debug,
+{
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Phase")
+            .field("name", &self.name)
+            .field("cost", &self.cost)
+            .field("input", &self.input)
+            .field("params", &self.params)
+            .field("until", &self.until)
+            .finish()
+    }
 }
 
 impl<P: PlantParams, const N: usize, const M: usize> Phase<P, N, M> {
     /// A phase with `cost`, the input that holds its target, the plant's parameters,
-    /// and no end.
+    /// and no end; its own conditions, if it is given one, a plain function (for a
+    /// closure, build it with [`Phase::ending`]).
     pub fn new(name: &'static str, cost: CostSpec<N, M>) -> Self {
+        Phase::ending(name, cost, Switch::Never)
+    }
+}
+
+impl<P: PlantParams, const N: usize, const M: usize, W> Phase<P, N, M, W> {
+    /// A phase with `cost`, the input that holds its target and the plant's
+    /// parameters, ending when `until` holds; the type of the schedule's own
+    /// conditions is `until`'s (a closure's: `Switch::when(move |t, x, _| ..)`).
+    pub fn ending(name: &'static str, cost: CostSpec<N, M>, until: Switch<P, N, W>) -> Self {
         Self {
             name,
             cost,
             input: None,
             params: None,
-            until: Switch::Never,
+            until,
         }
     }
 
@@ -149,7 +247,7 @@ impl<P: PlantParams, const N: usize, const M: usize> Phase<P, N, M> {
     }
 
     /// The phase, ending when `switch` holds.
-    pub fn until(mut self, switch: Switch<P, N>) -> Self {
+    pub fn until(mut self, switch: Switch<P, N, W>) -> Self {
         self.until = switch;
         self
     }
@@ -218,29 +316,53 @@ pub enum PhaseError {
 /// schedule.control(1.0, &SVector::from([0.95, 0.0])).unwrap();
 /// assert_eq!(schedule.phase(), 1);
 /// ```
-#[derive(Clone, Debug)]
-pub struct Schedule<P: PlantParams, const N: usize, const M: usize, const K: usize> {
+#[derive(Clone)]
+pub struct Schedule<
+    P: PlantParams,
+    const N: usize,
+    const M: usize,
+    const K: usize,
+    W = ConditionFn<P, N>,
+> {
     flop: FlopController<P, N, M>,
-    phases: [Phase<P, N, M>; K],
+    phases: [Phase<P, N, M, W>; K],
     current: usize,
     /// When the current phase was entered (0 for the first).
     entered_at: f64,
 }
 
-impl<P, const N: usize, const M: usize, const K: usize> Schedule<P, N, M, K>
+impl<P, const N: usize, const M: usize, const K: usize, W> core::fmt::Debug
+    for Schedule<P, N, M, K, W>
+where
+    P: PlantParams + core::fmt::Debug,
+    P::Params: core::fmt::Debug,
+    FlopController<P, N, M>: core::fmt::Debug,
+{
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Schedule")
+            .field("flop", &self.flop)
+            .field("phases", &self.phases)
+            .field("current", &self.current)
+            .field("entered_at", &self.entered_at)
+            .finish()
+    }
+}
+
+impl<P, const N: usize, const M: usize, const K: usize, W> Schedule<P, N, M, K, W>
 where
     P: Plant<N, M> + PlantParams,
+    W: Condition<P, N>,
 {
     /// A schedule of `phases` for `plant`, h(x)·u linearised at each phase's target.
     /// Every phase is checked now.
-    pub fn new(plant: P, phases: [Phase<P, N, M>; K]) -> Result<Self, PhaseError> {
+    pub fn new(plant: P, phases: [Phase<P, N, M, W>; K]) -> Result<Self, PhaseError> {
         Self::with_linearisation(plant, phases, InputLinearisation::AtTarget)
     }
 
     /// [`Schedule::new`] with the chosen linearisation of h(x)·u.
     pub fn with_linearisation(
         plant: P,
-        phases: [Phase<P, N, M>; K],
+        phases: [Phase<P, N, M, W>; K],
         linearisation: InputLinearisation,
     ) -> Result<Self, PhaseError> {
         let Some(first) = phases.first() else {
@@ -303,7 +425,7 @@ where
     }
 
     /// The phases.
-    pub fn phases(&self) -> &[Phase<P, N, M>; K] {
+    pub fn phases(&self) -> &[Phase<P, N, M, W>; K] {
         &self.phases
     }
 
@@ -340,9 +462,11 @@ where
     }
 }
 
-impl<P, const N: usize, const M: usize, const K: usize> Controller<N, M> for Schedule<P, N, M, K>
+impl<P, const N: usize, const M: usize, const K: usize, W> Controller<N, M>
+    for Schedule<P, N, M, K, W>
 where
     P: Plant<N, M> + PlantParams,
+    W: Condition<P, N>,
 {
     type Error = FlopError;
 

@@ -346,3 +346,45 @@ fn zoo_offset_is_the_constant_part() {
     const { assert!(<Zoo as Plant<3, 2>>::HAS_INPUT_PENALTY) };
     const { assert!(!<CartPole as Plant<4, 1>>::HAS_INPUT_PENALTY) };
 }
+
+/// The arm's outputs (its tip) and their generated Jacobian against the tip written by
+/// hand, differentiated by num-dual, and against central differences.
+#[test]
+fn arm_output_jacobian() {
+    use flop_runtime::Outputs;
+    use num_dual::{jacobian, DualSVec64};
+    use rand::SeedableRng;
+    fn tip<D: DualNum<Primitive = f64> + Copy>(
+        p: &arm::ArmParams,
+        x: &SVector<D, 6>,
+    ) -> SVector<D, 2> {
+        let (q1, q12) = (x[0], x[0] + x[1]);
+        SVector::from([
+            q1.cos() * p.l1 + q12.cos() * p.l2,
+            q1.sin() * p.l1 + q12.sin() * p.l2,
+        ])
+    }
+    let model = arm::Arm::default();
+    assert_eq!(arm::Arm::OUTPUT_NAMES, ["tip_x", "tip_y"]);
+    assert_eq!(
+        arm::Arm::OUTPUT_STATES,
+        [true, true, false, false, false, false]
+    );
+    let mut rng = rand::rngs::StdRng::seed_from_u64(19);
+    for _ in 0..POINTS {
+        let (x, _) = model.sample(&mut rng);
+        let y = model.output(&x);
+        let by_hand = tip(&model.params, &x);
+        assert!((y - by_hand).amax() <= 1e-15, "{y} vs {by_hand}");
+        let (_, dual) = jacobian(|xd: SVector<DualSVec64<6>, 6>| tip(&model.params, &xd), &x);
+        let generated = model.output_jacobian(&x);
+        let fd = common::oracle::central(&x, |xx| model.output(xx));
+        for (g, (d, f)) in generated.iter().zip(dual.iter().zip(fd.iter())) {
+            assert!(
+                common::oracle::rel(*g, *d) <= TOL_DUAL,
+                "{generated} vs {dual}"
+            );
+            assert!(common::oracle::rel(*g, *f) <= TOL_FD, "{generated} vs {fd}");
+        }
+    }
+}

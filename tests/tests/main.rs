@@ -43,6 +43,7 @@ mod simulator;
 mod snapshots;
 mod structured_solve;
 mod swingup;
+mod task_space;
 mod tracking;
 mod traffic;
 mod tuning;

@@ -275,3 +275,41 @@ fn a_condition_of_its_own_reads_the_parameters_now() {
     schedule.control(0.1, &SVector::from([0.4, 0.0])).unwrap();
     assert_eq!(schedule.current(), 1);
 }
+
+/// A switch's condition may be a closure that holds what it compares with: one closure
+/// type for the schedule, made once per phase by a function that returns it.
+#[test]
+fn a_condition_of_its_own_may_be_a_closure_that_captures_a_waypoint() {
+    let past = |mark: f64| move |_t: f64, x: &SVector<f64, 2>, _: &CartParams| x[0] >= mark;
+    let marks = [0.3, 0.6, 0.9];
+    let mut schedule = Schedule::new(
+        Cart::default(),
+        [
+            Phase::ending("to 0.3", cart_cost(1.0), Switch::when(past(marks[0]))),
+            Phase::ending("to 0.6", cart_cost(1.0), Switch::when(past(marks[1]))),
+            Phase::ending("to 0.9", cart_cost(1.0), Switch::when(past(marks[2]))),
+            Phase::ending("home", cart_cost(0.0), Switch::AtTime(100.0)),
+        ],
+    )
+    .unwrap();
+    for (p, phase) in [(0.0, 0), (0.31, 1), (0.5, 1), (0.95, 3)] {
+        schedule.control(0.0, &SVector::from([p, 0.0])).unwrap();
+        assert_eq!(schedule.phase(), phase, "at p = {p}");
+    }
+    // A type of one's own implementing `Condition` serves as well, and is Debug-printed
+    // without needing Debug itself.
+    struct Beyond(f64);
+    impl flop_runtime::phases::Condition<Cart, 2> for Beyond {
+        fn holds(&self, _t: f64, x: &SVector<f64, 2>, _: &CartParams) -> bool {
+            x[0] > self.0
+        }
+    }
+    let phases = [
+        Phase::ending("go", cart_cost(1.0), Switch::When(Beyond(0.5))),
+        Phase::ending("back", cart_cost(0.0), Switch::Never),
+    ];
+    assert_eq!(format!("{:?}", phases[0].until), "When(..)");
+    let mut schedule = Schedule::new(Cart::default(), phases).unwrap();
+    schedule.control(0.0, &SVector::from([0.6, 0.0])).unwrap();
+    assert_eq!(schedule.phase(), 1);
+}

@@ -7,13 +7,17 @@
 //! joints that the model does not know (`d1, d2: disturbance`), are estimated by the
 //! EKF from the encoders alone; the controller's target follows them, so that a payload
 //! heavier than modelled still ends at its target (offset-free control,
-//! `docs/theory.md` §26). [`Arm`] is the model the controller and the filter use;
-//! [`reach`] flies a reach with a true arm whose parameters may differ.
+//! `docs/theory.md` §26). The tip's position is the plant's output (`output { .. }`),
+//! so goals are given in the plane and reached through the plant's own Jacobian, with
+//! no inverse kinematics written here (`docs/theory.md` §27). [`Arm`] is the model the
+//! controller and the filter use; [`reach`] flies a reach, and [`route`] a route
+//! through goals, with a true arm whose parameters may differ.
 
 use flop_runtime::sensors::{Estimated, Sensor};
 use flop_runtime::{
-    plant, simulate, Controller, CostSpec, Ekf, FlopController, FlopError, Integral, Plant, Rates,
-    SMatrix, SVector, Saturation, SimConfig, StateMeasurement, Trajectory,
+    plant, simulate, solve_output, BezierChain, Controller, CostSpec, Ekf, FlopController,
+    FlopError, Integral, MinimumJerk, OutputPath, OutputWaypoints, Outputs, Plant, Rates, SMatrix,
+    SVector, Saturation, SimConfig, StateMeasurement, Tracking, Trajectory,
 };
 
 plant! {
@@ -103,6 +107,12 @@ plant! {
             penalty obstacle = w_obs * (-(dx * dx + dy * dy - radius * radius) / (2.0 * radius * reach)).exp();
             dtau = 0.1;
         }
+        output {
+            /// The tip's position in the plane, m: the task space references are
+            /// given in (`OutputWaypoints`, `OutputPath`).
+            tip_x = l1 * q1.cos() + l2 * (q1 + q2).cos();
+            tip_y = l1 * q1.sin() + l2 * (q1 + q2).sin();
+        }
     }
 }
 
@@ -115,26 +125,20 @@ pub const ENCODER_COUNT: f64 = std::f64::consts::TAU / 16384.0;
 /// The control and encoder rate, Hz.
 pub const RATE: f64 = 1000.0;
 
-/// The tip's position (x, y), m, at joint angles `q1`, `q2` of `arm`.
+/// The tip's position (x, y), m, at joint angles `q1`, `q2` of `arm`: the plant's
+/// output.
 pub fn tip(arm: &Arm, q1: f64, q2: f64) -> [f64; 2] {
-    let p = &arm.params;
-    [
-        p.l1 * q1.cos() + p.l2 * (q1 + q2).cos(),
-        p.l1 * q1.sin() + p.l2 * (q1 + q2).sin(),
-    ]
+    let y = arm.output(&SVector::from([q1, q2, 0.0, 0.0, 0.0, 0.0]));
+    [y[0], y[1]]
 }
 
-/// The joint angles (elbow up: q2 > 0) that put the tip of `arm` at `(x, y)`, or
-/// `None` out of reach.
-pub fn joints_for(arm: &Arm, x: f64, y: f64) -> Option<[f64; 2]> {
-    let p = &arm.params;
-    let cos_q2 = (x * x + y * y - p.l1 * p.l1 - p.l2 * p.l2) / (2.0 * p.l1 * p.l2);
-    if !(-1.0..=1.0).contains(&cos_q2) {
-        return None;
-    }
-    let q2 = cos_q2.acos();
-    let q1 = y.atan2(x) - (p.l2 * q2.sin()).atan2(p.l1 + p.l2 * q2.cos());
-    Some([q1, q2])
+/// The joint angles that put the tip of `arm` at `goal`, solved from `from` (joint
+/// angles) by the plant's Jacobian ([`flop_runtime::solve_output`]): the solution on
+/// `from`'s side of the elbow. A goal out of reach is an error.
+pub fn joints_towards(arm: &Arm, goal: [f64; 2], from: [f64; 2]) -> Result<[f64; 2], FlopError> {
+    let guess = SVector::from([from[0], from[1], 0.0, 0.0, 0.0, 0.0]);
+    let x = solve_output(arm, &SVector::from(goal), &guess, &Arm::OUTPUT_STATES)?;
+    Ok([x[0], x[1]])
 }
 
 /// How the controller treats the model's error.
@@ -149,7 +153,7 @@ pub enum Compensation {
     None,
 }
 
-/// What a reach gives.
+/// What a reach or a route gives.
 #[derive(Debug)]
 pub struct Reach {
     /// The closed loop, sampled every control period (the true arm's state).
@@ -161,6 +165,8 @@ pub struct Reach {
     /// The tip's least distance from the obstacle's edge over the run, m (negative: it
     /// went in); measured to the parameters' disc when there is no obstacle.
     pub clearance: f64,
+    /// The tip's least distance from each goal over the run, m, in the goals' order.
+    pub closest: Vec<f64>,
 }
 
 /// Why a reach could not be flown.
@@ -214,23 +220,15 @@ pub fn reach_past(
     obstacle: Option<Obstacle>,
     saturation: Saturation,
 ) -> Result<Reach, ReachError> {
-    let mut model = Arm::default();
-    let mut truth = *truth;
-    if let Some(o) = obstacle {
-        for arm in [&mut model, &mut truth] {
-            arm.params.ox = o.centre[0];
-            arm.params.oy = o.centre[1];
-            arm.params.radius = o.radius;
-            arm.params.w_obs = o.weight;
-        }
-    }
+    let (model, truth) = with_obstacle(truth, obstacle);
     let truth = &truth;
-    let joints = joints_for(&model, goal[0], goal[1]).ok_or("the goal is out of reach")?;
+    let joints = joints_towards(&model, goal, start)?;
     let cost = weights_at(&model, joints);
     let (lower, upper) = limits();
     let mut flop = FlopController::new(model, cost)?;
     flop.set_input_limits(lower, upper)?;
     flop.set_saturation(saturation);
+    let goals = [goal];
     match compensation {
         Compensation::Integral(time_constant) => {
             let joints = [true, true, false, false, false, false];
@@ -241,7 +239,7 @@ pub fn reach_past(
                 integral,
                 &cost,
                 start,
-                goal,
+                &goals,
                 seconds,
                 compensation,
                 seed,
@@ -253,12 +251,138 @@ pub fn reach_past(
             flop,
             &cost,
             start,
-            goal,
+            &goals,
             seconds,
             compensation,
             seed,
         ),
     }
+}
+
+/// How [`route`] takes the tip through its goals.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Route {
+    /// Each goal the target in turn, the next taken when the tip is within `radius`
+    /// (m) of the current ([`flop_runtime::OutputWaypoints`]).
+    Waypoints {
+        /// The arrival radius, m.
+        radius: f64,
+    },
+    /// A chain of cubic Bézier segments from the start through the goals, `leg`
+    /// seconds each, at rest at both ends ([`flop_runtime::BezierChain::through`],
+    /// followed by [`flop_runtime::OutputPath`]).
+    Bezier {
+        /// Each segment's duration, s.
+        leg: f64,
+    },
+    /// A minimum-jerk straight line to the one goal in `seconds`
+    /// ([`flop_runtime::MinimumJerk`]).
+    MinimumJerk {
+        /// The segment's duration, s.
+        seconds: f64,
+    },
+}
+
+/// What a flight of the arm is given besides its goals.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Flight {
+    /// The joint angles at rest at the start, rad.
+    pub start: [f64; 2],
+    /// The run's length, s.
+    pub seconds: f64,
+    /// How the model's error is treated (a route takes `Disturbance` or `None`).
+    pub compensation: Compensation,
+    /// The encoders' noise seed.
+    pub seed: u64,
+    /// A disc the tip keeps off (known to the model and to the truth).
+    pub obstacle: Option<Obstacle>,
+    /// How the torque limits are brought back.
+    pub saturation: Saturation,
+}
+
+/// The tip of `truth` taken through `goals` (tip positions, m) by `how`, the flight as
+/// `flight` says, through the encoders and the EKF; goals are solved for joint angles
+/// by the plant's Jacobian when the route is built (elbow on the start's side), so a
+/// goal out of reach is an error before the run.
+pub fn route<const W: usize>(
+    truth: &Arm,
+    flight: &Flight,
+    goals: [[f64; 2]; W],
+    how: Route,
+) -> Result<Reach, ReachError> {
+    let (model, truth) = with_obstacle(truth, flight.obstacle);
+    let last = *goals.last().ok_or("a route needs a goal")?;
+    let start = state_at(flight.start);
+    let joints = joints_towards(&model, last, flight.start)?;
+    let cost = weights_at(&model, joints);
+    let (lower, upper) = limits();
+    let mut flop = FlopController::new(model, cost)?;
+    flop.set_input_limits(lower, upper)?;
+    flop.set_saturation(flight.saturation);
+    if let Compensation::Integral(_) = flight.compensation {
+        return Err(
+            "a route follows a moving target: take Compensation::Disturbance or None".into(),
+        );
+    }
+    let goal_vectors = goals.map(SVector::from);
+    let from = tip(&model, flight.start[0], flight.start[1]);
+    let joints_only = [Arm::STATE.q1, Arm::STATE.q2];
+    let rates = Some([Arm::STATE.w1, Arm::STATE.w2]);
+    // One flight per kind of reference (each a type of its own).
+    macro_rules! fly_with {
+        ($controller:expr) => {
+            fly(
+                &truth,
+                model,
+                $controller,
+                &cost,
+                flight.start,
+                &goals,
+                flight.seconds,
+                flight.compensation,
+                flight.seed,
+            )
+        };
+    }
+    match how {
+        Route::Waypoints { radius } => {
+            let reference = OutputWaypoints::new(model, start, goal_vectors, radius)?;
+            fly_with!(Tracking::new(flop, reference))
+        }
+        Route::Bezier { leg } => {
+            let chain = BezierChain::through(SVector::from(from), goal_vectors, 0.0, [leg; W])?;
+            let reference = OutputPath::new(model, chain, start, joints_only, rates)?;
+            fly_with!(Tracking::new(flop, reference))
+        }
+        Route::MinimumJerk { seconds } => {
+            if W != 1 {
+                return Err("a minimum-jerk route goes to one goal".into());
+            }
+            let line = MinimumJerk::new(SVector::from(from), goal_vectors[0], 0.0, seconds)?;
+            let reference = OutputPath::new(model, line, start, joints_only, rates)?;
+            fly_with!(Tracking::new(flop, reference))
+        }
+    }
+}
+
+/// The model and the truth with `obstacle`'s disc and weight in their parameters.
+fn with_obstacle(truth: &Arm, obstacle: Option<Obstacle>) -> (Arm, Arm) {
+    let mut model = Arm::default();
+    let mut truth = *truth;
+    if let Some(o) = obstacle {
+        for arm in [&mut model, &mut truth] {
+            arm.params.ox = o.centre[0];
+            arm.params.oy = o.centre[1];
+            arm.params.radius = o.radius;
+            arm.params.w_obs = o.weight;
+        }
+    }
+    (model, truth)
+}
+
+/// The state at rest at joint angles `q`, no disturbance.
+fn state_at(q: [f64; 2]) -> SVector<f64, 6> {
+    SVector::from([q[0], q[1], 0.0, 0.0, 0.0, 0.0])
 }
 
 /// [`reach`] with `controller` behind the encoders and the filter; `cost` is the one
@@ -270,7 +394,7 @@ fn fly<C: Controller<6, 2, Error = FlopError>>(
     controller: C,
     cost: &CostSpec<6, 2>,
     start: [f64; 2],
-    goal: [f64; 2],
+    goals: &[[f64; 2]],
     seconds: f64,
     compensation: Compensation,
     seed: u64,
@@ -281,7 +405,7 @@ fn fly<C: Controller<6, 2, Error = FlopError>>(
     let encoders = StateMeasurement::new::<Arm, _>([0, 1], [noise, noise])?;
     let mut sensor = Sensor::new(encoders, RATE, seed)?
         .with_resolution(SVector::from([ENCODER_COUNT, ENCODER_COUNT]))?;
-    let x0 = SVector::from([start[0], start[1], 0.0, 0.0, 0.0, 0.0]);
+    let x0 = state_at(start);
     // The filter knows the start to a few counts and nothing of the disturbances;
     // these drift as a random walk of 2 N m/√s (its process noise).
     let p0 =
@@ -323,6 +447,20 @@ fn fly<C: Controller<6, 2, Error = FlopError>>(
         .map_err(|failure| failure.error.to_string())?;
     let end = trajectory.x.last().ok_or("an empty trajectory")?;
     let [x, y] = tip(truth, end[0], end[1]);
+    let goal = *goals.last().ok_or("no goal")?;
+    let closest = goals
+        .iter()
+        .map(|g| {
+            trajectory
+                .x
+                .iter()
+                .map(|s| {
+                    let [x, y] = tip(truth, s[0], s[1]);
+                    (x - g[0]).hypot(y - g[1])
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
     let estimate = controller.estimator().estimate();
     let p = &truth.params;
     let clearance = trajectory
@@ -337,6 +475,7 @@ fn fly<C: Controller<6, 2, Error = FlopError>>(
         tip_error: (x - goal[0]).hypot(y - goal[1]),
         disturbance: [estimate[4], estimate[5]],
         clearance,
+        closest,
         trajectory,
     })
 }
@@ -348,7 +487,7 @@ fn fly<C: Controller<6, 2, Error = FlopError>>(
 /// a 1 kHz loop turns into chattering between the limits).
 pub fn weights_at(model: &Arm, joints: [f64; 2]) -> CostSpec<6, 2> {
     let mut cost = Arm::default_cost();
-    cost.target = SVector::from([joints[0], joints[1], 0.0, 0.0, 0.0, 0.0]);
+    cost.target = state_at(joints);
     let b = model.input_matrix(&cost.target);
     cost.r = b.transpose() * b;
     cost

@@ -102,6 +102,8 @@ pub struct PlantDef {
     pub dynamics: Option<(Span, Vec<DynStmt>)>,
     /// `cost { .. }`.
     pub cost: Option<CostDef>,
+    /// `output { .. }`: outputs y = c(x) a reference may be given in.
+    pub output: Option<OutputDef>,
     /// `fn name(..) = ..;` helpers of this plant.
     pub helpers: Vec<HelperDef>,
     /// Span of the plant's name, where errors about the whole plant point.
@@ -152,6 +154,17 @@ pub struct MatrixDef {
     pub value: Expr,
 }
 
+/// The `output { .. }` section: named functions of the states and parameters, y = c(x),
+/// such as a tool tip's position, that references may be given in.
+pub struct OutputDef {
+    /// Span of the `output` keyword.
+    pub span: Span,
+    /// `let` bindings usable in the outputs.
+    pub lets: Vec<LetDef>,
+    /// `name = value;`, in order.
+    pub outputs: Vec<(Ident, Expr)>,
+}
+
 /// The `cost { .. }` block.
 pub struct CostDef {
     /// Span of the `cost` keyword.
@@ -175,7 +188,7 @@ pub struct CostDef {
 }
 
 const SECTIONS: &str =
-    "`params`, `state`, `input`, `dynamics`, `cost` or a helper `fn name(a, b) = ..;`";
+    "`params`, `state`, `input`, `dynamics`, `cost`, `output` or a helper `fn name(a, b) = ..;`";
 const COST_KEYS: &str =
     "`target`, `Q`, `S`, `R`, `penalty`, `penalty name`, `input_penalty`, `dtau` or `let`";
 
@@ -650,6 +663,7 @@ fn plant(input: ParseStream, attrs: Vec<Attribute>, vis: Visibility) -> syn::Res
         actuators: Vec::new(),
         dynamics: None,
         cost: None,
+        output: None,
         helpers: Vec::new(),
     };
     let mut seen_params = false;
@@ -707,6 +721,12 @@ fn plant(input: ParseStream, attrs: Vec<Attribute>, vis: Visibility) -> syn::Res
                 }
                 def.cost = Some(parse_cost(span, &body)?);
             }
+            "output" => {
+                if def.output.is_some() {
+                    return Err(duplicate_section(span, "output"));
+                }
+                def.output = Some(parse_output(span, &body)?);
+            }
             other => {
                 return Err(syn::Error::new(
                     span,
@@ -749,6 +769,40 @@ impl Parse for DynStmt {
             tokens,
         })
     }
+}
+
+/// `output { let a = ..; tip_x = ..; tip_y = ..; }`.
+fn parse_output(span: Span, input: ParseStream) -> syn::Result<OutputDef> {
+    let content;
+    braced!(content in input);
+    let mut output = OutputDef {
+        span,
+        lets: Vec::new(),
+        outputs: Vec::new(),
+    };
+    while !content.is_empty() {
+        doc_comments(&content)?;
+        if content.peek(Token![let]) {
+            output.lets.push(let_def(&content)?);
+            continue;
+        }
+        let name: Ident = content.parse().map_err(|e| {
+            syn::Error::new(
+                e.span(),
+                "expected `let name = ..;` or an output, as in `tip_x = l * q.cos();`",
+            )
+        })?;
+        content.parse::<Token![=]>().map_err(|e| {
+            syn::Error::new(
+                e.span(),
+                format!("expected `=` after the output `{name}`, as in `{name} = l * q.cos();`"),
+            )
+        })?;
+        let value: Expr = content.parse()?;
+        content.parse::<Token![;]>()?;
+        output.outputs.push((name, value));
+    }
+    Ok(output)
 }
 
 fn parse_cost(span: Span, input: ParseStream) -> syn::Result<CostDef> {

@@ -33,6 +33,8 @@ pub struct Derived {
     pub gu_grad: Vec<Id>,
     /// ∂²g(u)/∂u_j∂u_l.
     pub gu_hess: Vec<Vec<Id>>,
+    /// ∂c_i/∂x_k of the outputs y = c(x), row-major (outputs × states).
+    pub output_jac: Vec<Vec<Id>>,
 }
 
 impl Derived {
@@ -208,6 +210,8 @@ pub fn derive(model: &mut Model, cx: &mut Ctxt) -> Derived {
     let gamma = tangents(&mut model.graph, &[model.cost.penalty], &state_vars).remove(0);
     let gu_grad = tangents(&mut model.graph, &[model.cost.input_penalty], &input_vars).remove(0);
     let gu_hess = tangents(&mut model.graph, &gu_grad, &input_vars);
+    let outputs: Vec<Id> = model.outputs.iter().map(|(_, id)| *id).collect();
+    let output_jac = tangents(&mut model.graph, &outputs, &state_vars);
 
     Derived {
         phi,
@@ -219,5 +223,6 @@ pub fn derive(model: &mut Model, cx: &mut Ctxt) -> Derived {
         gamma,
         gu_grad,
         gu_hess,
+        output_jac,
     }
 }

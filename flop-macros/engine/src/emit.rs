@@ -843,6 +843,10 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
         None => (quote!(), quote!(), quote!()),
         Some(t) => (t.body(&params_name), t.inherent(&module), t.trait_items()),
     };
+    let (outputs_body, outputs_impl) = match output_items(model, plan) {
+        None => (quote!(), quote!()),
+        Some(o) => (o.bodies(&params_name), o.trait_impl(name, &module)),
+    };
 
     quote! {
         #(#attrs)*
@@ -876,6 +880,7 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
 
             #(#bodies)*
             #terms_body
+            #outputs_body
         }
 
         #vis use #module::#params_name;
@@ -909,6 +914,85 @@ pub fn emit(model: &Model, plan: &Plan) -> TokenStream {
         }
 
         #params_impl
+        #outputs_impl
+    }
+}
+
+/// The outputs y = c(x) of the `output` section: their bodies in the plant's module and
+/// the `Outputs` implementation that calls them.
+struct OutputItems {
+    /// The plant's number of states.
+    n: Literal,
+    /// The outputs' names, in order.
+    names: Vec<String>,
+    /// Which states the outputs read.
+    states: Vec<bool>,
+    /// The body of c(x).
+    value: TokenStream,
+    /// The body of ∂c/∂x.
+    jacobian: TokenStream,
+}
+
+/// The output items, or `None` when the plant declares no `output` section.
+fn output_items(model: &Model, plan: &Plan) -> Option<OutputItems> {
+    let k = model.outputs.len();
+    if k == 0 {
+        return None;
+    }
+    let n = model.states.len();
+    let mut body = Body::new(model, &plan.outputs.names);
+    let (lets, exprs) = body.emit(&plan.outputs.roots);
+    Some(OutputItems {
+        n: Literal::usize_unsuffixed(n),
+        names: model.outputs.iter().map(|(o, _)| o.to_string()).collect(),
+        states: plan.output_states.clone(),
+        value: vector(lets, exprs, k),
+        jacobian: matrix(model, &plan.output_jacobian, k, n),
+    })
+}
+
+impl OutputItems {
+    /// `pub fn output(params, state)` and `pub fn output_jacobian(params, state)`, in
+    /// the module.
+    fn bodies(&self, params: &Ident) -> TokenStream {
+        let (n, k) = (&self.n, Literal::usize_unsuffixed(self.names.len()));
+        let (value, jacobian) = (&self.value, &self.jacobian);
+        quote! {
+            /// The outputs y = c(x).
+            #[inline]
+            pub fn output(params: &#params, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SVector<f64, #k> {
+                #value
+            }
+
+            /// ∂c/∂x, outputs × states.
+            #[inline]
+            pub fn output_jacobian(params: &#params, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SMatrix<f64, #k, #n> {
+                #jacobian
+            }
+        }
+    }
+
+    /// `impl Outputs<N, K> for Name`.
+    fn trait_impl(&self, plant: &Ident, module: &Ident) -> TokenStream {
+        let (n, k) = (&self.n, Literal::usize_unsuffixed(self.names.len()));
+        let (names, states) = (&self.names, &self.states);
+        quote! {
+            #[automatically_derived]
+            impl ::flop_runtime::Outputs<#n, #k> for #plant {
+                const OUTPUT_NAMES: [&'static str; #k] = [#(#names),*];
+                const OUTPUT_STATES: [bool; #n] = [#(#states),*];
+
+                #[inline]
+                fn output(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SVector<f64, #k> {
+                    #module::output(&self.params, state)
+                }
+
+                #[inline]
+                fn output_jacobian(&self, state: &::flop_runtime::SVector<f64, #n>) -> ::flop_runtime::SMatrix<f64, #k, #n> {
+                    #module::output_jacobian(&self.params, state)
+                }
+            }
+        }
     }
 }
 

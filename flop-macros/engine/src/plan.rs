@@ -50,6 +50,12 @@ pub struct Plan {
     pub input_penalty_gradient: BodyPlan,
     /// ∇²g(u), row-major m × m.
     pub input_penalty_hessian: BodyPlan,
+    /// The outputs y = c(x), one root each.
+    pub outputs: BodyPlan,
+    /// ∂c/∂x, row-major (outputs × states).
+    pub output_jacobian: BodyPlan,
+    /// Which states the outputs read (a column of ∂c/∂x that can be non-zero).
+    pub output_states: Vec<bool>,
     /// The fused evaluation's roots: φ, Φ, h, γ.
     pub fused: BodyPlan,
     /// The re-linearised fused evaluation's roots, φ, Φ̃, h, γ; `None` when
@@ -90,6 +96,9 @@ pub fn stub(model: &mut Model) -> Plan {
         input_penalty: zeros(1),
         input_penalty_gradient: zeros(m),
         input_penalty_hessian: zeros(m * m),
+        outputs: zeros(model.outputs.len()),
+        output_jacobian: zeros(model.outputs.len() * n),
+        output_states: vec![false; n],
         fused: zeros(n + n * n + n * m + n),
         relinearised: None,
         shifted_solve: solve::plan_shifted(&none),
@@ -126,6 +135,9 @@ pub fn plan(model: &mut Model, derived: &Derived) -> Plan {
     let input_penalty = share_reciprocals(model, &[model.cost.input_penalty]);
     let input_penalty_gradient = share_reciprocals(model, &derived.gu_grad);
     let input_penalty_hessian = share_reciprocals(model, &flat(&derived.gu_hess));
+    let output_roots: Vec<Id> = model.outputs.iter().map(|(_, id)| *id).collect();
+    let outputs = share_reciprocals(model, &output_roots);
+    let output_jacobian = share_reciprocals(model, &flat(&derived.output_jac));
     let fused = share_reciprocals(model, &derived.fused_roots());
     let g = &model.graph;
     let is_zero = |id: Id| g.as_const(id) == Some(0.0);
@@ -146,6 +158,9 @@ pub fn plan(model: &mut Model, derived: &Derived) -> Plan {
         .map(|row| row.iter().any(|&id| !is_zero(id)))
         .collect();
     let has_input_penalty = !is_zero(model.cost.input_penalty);
+    let output_states: Vec<bool> = (0..n)
+        .map(|k| derived.output_jac.iter().any(|row| !is_zero(row[k])))
+        .collect();
     let relinearised =
         (!constant_h).then(|| share_reciprocals(model, &derived.relinearised_roots()));
     Plan {
@@ -161,6 +176,9 @@ pub fn plan(model: &mut Model, derived: &Derived) -> Plan {
         input_penalty,
         input_penalty_gradient,
         input_penalty_hessian,
+        outputs,
+        output_jacobian,
+        output_states,
         fused,
         relinearised,
         shifted_solve: solve::plan_shifted(&phi_tilde),

@@ -85,3 +85,42 @@ fn doc_comments_in_blocks_reach_the_generated_items() {
     let params = &out[..out.find("struct PParams").expect("params struct")];
     assert!(params.contains("allow (non_snake_case)"), "{params}");
 }
+
+#[test]
+fn outputs_read_states_and_parameters_only_and_are_named_once() {
+    let both = "params { l: 2.0 } state { x } input { u }";
+    let with = |output: &str| {
+        errors(&format!("P {{ {both} dynamics {{ der(x) = u; }} cost {{ Q = diag(1.0); R = diag(1.0); dtau = 0.1; }} {output} }}"))
+    };
+    assert!(with("output { y = l * x.sin(); let s = x * x; z = s; }").is_empty());
+    assert_eq!(
+        with("output { y = x + u; }"),
+        ["the input `u` cannot appear in `output`, whose outputs are y = c(x) of the states and parameters; an output that the input moves at once is not one a reference can be given in"]
+    );
+    assert_eq!(
+        with("output { let a = u; y = a; }"),
+        ["the input `u` cannot appear in `output`, whose outputs are y = c(x) of the states and parameters; an output that the input moves at once is not one a reference can be given in"]
+    );
+    assert_eq!(
+        with("output { y = x; y = 2.0 * x; }"),
+        ["the output `y` is declared twice; give each output its own name"]
+    );
+    assert_eq!(
+        with("output { }"),
+        ["the `output` section declares no output; add one, as in `output { tip_x = l * q.cos(); }`, or remove the section"]
+    );
+    assert_eq!(
+        with("output { y = x; } output { z = x; }"),
+        ["`output` is given twice; merge the two sections into one"]
+    );
+    let unknown = with("output { y = w; }");
+    assert!(
+        unknown.len() == 1 && unknown[0].starts_with("unknown name `w`"),
+        "{unknown:?}"
+    );
+    let no_equals = with("output { y x; }");
+    assert_eq!(
+        no_equals,
+        ["expected `=` after the output `y`, as in `y = l * q.cos();`"]
+    );
+}

@@ -17,6 +17,7 @@ mod cost;
 mod dynamics;
 mod expr;
 mod helpers;
+mod outputs;
 mod scope;
 mod text;
 
@@ -70,6 +71,8 @@ pub struct Model {
     pub spans: HashMap<Id, SpanRange>,
     /// The cost settings.
     pub cost: CostModel,
+    /// The outputs y = c(x) of the `output` section, in order, with their values.
+    pub outputs: Vec<(Ident, Id)>,
 }
 
 /// The `cost` block, lowered.
@@ -283,6 +286,10 @@ pub fn lower(def: PlantDef, shared: Option<&SharedDef>, cx: &mut Ctxt) -> Option
         }
         Some(c) => cost::lower_cost(&mut lw, c, &declared, &states, declared_states, m),
     };
+    let outputs = match &def.output {
+        Some(o) => outputs::lower_outputs(&mut lw, o, &declared),
+        None => Vec::new(),
+    };
 
     let mut param_docs: Vec<Vec<syn::Attribute>> =
         param_defs.iter().map(|p| p.docs.clone()).collect();
@@ -305,6 +312,7 @@ pub fn lower(def: PlantDef, shared: Option<&SharedDef>, cx: &mut Ctxt) -> Option
         hints: lw.hints,
         spans: lw.spans,
         cost,
+        outputs,
     })
 }
 
@@ -350,6 +358,7 @@ pub fn lower_helper(
         hints: lw.hints,
         spans: lw.spans,
         cost: CostModel::empty(0, 0, zero),
+        outputs: Vec::new(),
     };
     (model, roots)
 }

@@ -31,6 +31,8 @@ pub(super) enum Context {
     Penalty,
     /// `input_penalty`: g(u) of inputs and parameters.
     InputPenalty,
+    /// `output` (its `let`s and outputs): y = c(x) of states and parameters.
+    Output,
     /// The body of a helper function: its arguments and `let`s only.
     Helper,
 }
@@ -184,6 +186,12 @@ impl Lowerer<'_> {
                 return self.error(
                     span,
                     format!("the input `{name}` cannot appear in `penalty`, which is g(x); put input terms in `input_penalty`"),
+                )
+            }
+            (Binding::Input(_), Context::Output) => {
+                return self.error(
+                    span,
+                    format!("the input `{name}` cannot appear in `output`, whose outputs are y = c(x) of the states and parameters; an output that the input moves at once is not one a reference can be given in"),
                 )
             }
             (Binding::State(_), Context::InputPenalty) => {
