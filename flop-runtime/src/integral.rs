@@ -156,4 +156,11 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for Integr
     fn last_clip(&self) -> Option<SVector<f64, M>> {
         self.flop.last_clip()
     }
+
+    fn current_cost(&self) -> Option<(crate::plant::CostSpec<N, M>, SVector<f64, M>)> {
+        // Scored against the user's target, not the shifted one the law aims at.
+        let (mut cost, input) = Controller::current_cost(&self.flop)?;
+        cost.target = self.target;
+        Some((cost, input))
+    }
 }

@@ -94,7 +94,7 @@ pub use plant::{CostSpec, FusedEval, Pivots, Plant, PlantParams, Shift};
 pub use reference::{CubicBezier, Reference, Tracking, Waypoints};
 #[cfg(feature = "std")]
 pub use sim::{
-    simulate, simulate_into, simulate_with, Disturbance, DisturbanceKind, Integrator,
+    simulate, simulate_into, simulate_with, CostSource, Disturbance, DisturbanceKind, Integrator,
     Perturbations, Recorder, Sample, SensorNoise, SimConfig, SimError, SimFailure, Trajectory,
     MAX_RECORDED_TERMS,
 };

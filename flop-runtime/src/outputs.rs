@@ -85,7 +85,7 @@ pub(crate) fn nearest_state<P: Outputs<N, K>, const N: usize, const K: usize>(
     let polished = tolerance(goal) * 1e-3;
     let mut x = *guess;
     let mut residual = goal - checked_output(plant, &x)?;
-    let mut miss = residual.norm();
+    let mut miss = length(&residual);
     let mut damping = 1e-3;
     for _ in 0..OUTPUT_SOLVE_ITERATIONS {
         if miss <= polished {
@@ -119,7 +119,7 @@ pub(crate) fn nearest_state<P: Outputs<N, K>, const N: usize, const K: usize>(
             };
             let trial = x + step;
             let trial_residual = goal - checked_output(plant, &trial)?;
-            let trial_miss = trial_residual.norm();
+            let trial_miss = length(&trial_residual);
             if trial_miss < miss {
                 (x, residual, miss) = (trial, trial_residual, trial_miss);
                 damping = (damping / 4.0).max(1e-15);
@@ -133,6 +133,16 @@ pub(crate) fn nearest_state<P: Outputs<N, K>, const N: usize, const K: usize>(
         }
     }
     Ok((x, miss))
+}
+
+/// |v|₂ without overflow: scaled by its largest entry (a goal of 1e300 m is out of
+/// reach by a finite distance, not by an infinite one).
+fn length<const K: usize>(v: &SVector<f64, K>) -> f64 {
+    let scale = v.amax();
+    if scale == 0.0 || !scale.is_finite() {
+        return scale;
+    }
+    scale * (v / scale).norm()
 }
 
 /// c(x), or `NonFiniteOutput`.

@@ -15,7 +15,7 @@
 use nalgebra::SVector;
 
 use crate::error::FlopError;
-use crate::reference::Reference;
+use crate::reference::{check_state_indices, cubic, on_states, Reference};
 
 /// A path in K coordinates: its point, velocity and acceleration at a time.
 pub trait Path<const K: usize> {
@@ -244,12 +244,7 @@ impl<const K: usize, const S: usize> Path<K> for BezierChain<K, S> {
         let (k, into) = self.locate(t);
         let d = self.durations[k];
         let s = (into / d).clamp(0.0, 1.0);
-        let [p0, p1, p2, p3] = self.control[k];
-        let r = 1.0 - s;
-        let point =
-            p0 * (r * r * r) + p1 * (3.0 * r * r * s) + p2 * (3.0 * r * s * s) + p3 * (s * s * s);
-        let slope = ((p1 - p0) * (r * r) + (p2 - p1) * (2.0 * r * s) + (p3 - p2) * (s * s)) * 3.0;
-        let bend = ((p2 - p1 * 2.0 + p0) * r + (p3 - p2 * 2.0 + p1) * s) * 6.0;
+        let [point, slope, bend] = cubic(&self.control[k], s);
         [point, slope / d, bend / (d * d)]
     }
 
@@ -314,48 +309,15 @@ impl<Pa: Path<K>, const N: usize, const K: usize> Reference<N> for StatePath<Pa,
     fn sample(&mut self, t: f64, _x: &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>) {
         let [point, speed, turn] = self.path.at(t);
         self.segment = self.path.segment(t);
-        let mut target = self.base;
-        let mut rate = SVector::zeros();
-        for k in 0..K {
-            target[self.positions[k]] = point[k];
-            rate[self.positions[k]] = speed[k];
-            if let Some(v) = &self.velocities {
-                target[v[k]] = speed[k];
-                rate[v[k]] = turn[k];
-            }
-        }
-        (target, rate)
+        on_states(
+            &self.base,
+            &self.positions,
+            self.velocities.as_ref(),
+            [point, speed, turn],
+        )
     }
 
     fn index(&self) -> usize {
         self.segment
     }
-}
-
-/// Every index below N, and no state named twice among the positions and the
-/// velocities (the later would overwrite the earlier's target without a word).
-pub(crate) fn check_state_indices<const N: usize>(
-    positions: &[usize],
-    velocities: Option<&[usize]>,
-) -> Result<(), FlopError> {
-    let rates = velocities.unwrap_or(&[]);
-    let all = || positions.iter().chain(rates);
-    if let Some(&beyond) = all().find(|&&i| i >= N) {
-        return Err(FlopError::SettingOutOfRange {
-            what: "a state index of the path",
-            value: beyond as f64,
-            allowed: "each must be below the plant's number of states",
-        });
-    }
-    if let Some((_, &twice)) = all()
-        .enumerate()
-        .find(|&(k, i)| all().skip(k + 1).any(|j| j == i))
-    {
-        return Err(FlopError::SettingOutOfRange {
-            what: "a state index of the path",
-            value: twice as f64,
-            allowed: "each state at most once among the positions and the velocities",
-        });
-    }
-    Ok(())
 }

@@ -494,4 +494,8 @@ where
     fn last_clip(&self) -> Option<SVector<f64, M>> {
         self.flop.last_clip()
     }
+
+    fn current_cost(&self) -> Option<(crate::plant::CostSpec<N, M>, SVector<f64, M>)> {
+        self.flop.current_cost()
+    }
 }

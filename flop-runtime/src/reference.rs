@@ -167,32 +167,7 @@ impl<const N: usize, const K: usize> CubicBezier<N, K> {
             "it must be > 0",
             |d| d > 0.0,
         )?;
-        if let Some(&beyond) = positions
-            .iter()
-            .chain(velocities.iter().flatten())
-            .find(|&&i| i >= N)
-        {
-            return Err(FlopError::SettingOutOfRange {
-                what: "a state index of the Bézier curve",
-                value: beyond as f64,
-                allowed: "each must be below the plant's number of states",
-            });
-        }
-        // One state cannot follow two coordinates (or a coordinate and a rate): the
-        // later would overwrite the earlier's target without a word.
-        let named: &[usize] = &positions;
-        let rates: &[usize] = velocities.as_ref().map_or(&[], |v| v.as_slice());
-        let all = || named.iter().chain(rates);
-        if let Some((_, &twice)) = all()
-            .enumerate()
-            .find(|&(k, i)| all().skip(k + 1).any(|j| j == i))
-        {
-            return Err(FlopError::SettingOutOfRange {
-                what: "a state index of the Bézier curve",
-                value: twice as f64,
-                allowed: "each state at most once among the positions and the velocities",
-            });
-        }
+        check_state_indices::<N>(&positions, velocities.as_ref().map(|v| v.as_slice()))?;
         Ok(Self {
             control,
             start,
@@ -205,13 +180,7 @@ impl<const N: usize, const K: usize> CubicBezier<N, K> {
 
     /// B(s), B′(s) and B″(s) at s ∈ [0, 1].
     pub fn curve(&self, s: f64) -> [SVector<f64, K>; 3] {
-        let [p0, p1, p2, p3] = self.control;
-        let r = 1.0 - s;
-        let point =
-            p0 * (r * r * r) + p1 * (3.0 * r * r * s) + p2 * (3.0 * r * s * s) + p3 * (s * s * s);
-        let slope = ((p1 - p0) * (r * r) + (p2 - p1) * (2.0 * r * s) + (p3 - p2) * (s * s)) * 3.0;
-        let bend = ((p2 - p1 * 2.0 + p0) * r + (p3 - p2 * 2.0 + p1) * s) * 6.0;
-        [point, slope, bend]
+        cubic(&self.control, s)
     }
 }
 
@@ -228,17 +197,12 @@ impl<const N: usize, const K: usize> Reference<N> for CubicBezier<N, K> {
         } else {
             (SVector::zeros(), SVector::zeros())
         };
-        let mut target = self.base;
-        let mut rate = SVector::zeros();
-        for k in 0..K {
-            target[self.positions[k]] = point[k];
-            rate[self.positions[k]] = speed[k];
-            if let Some(v) = &self.velocities {
-                target[v[k]] = speed[k];
-                rate[v[k]] = turn[k];
-            }
-        }
-        (target, rate)
+        on_states(
+            &self.base,
+            &self.positions,
+            self.velocities.as_ref(),
+            [point, speed, turn],
+        )
     }
 
     fn index(&self) -> usize {
@@ -301,4 +265,74 @@ impl<P: Plant<N, M>, R: Reference<N>, const N: usize, const M: usize> Controller
     fn last_clip(&self) -> Option<SVector<f64, M>> {
         self.flop.last_clip()
     }
+
+    fn current_cost(&self) -> Option<(crate::plant::CostSpec<N, M>, SVector<f64, M>)> {
+        self.flop.current_cost()
+    }
+}
+
+/// B(s), B′(s) and B″(s) of the cubic Bézier curve with control points `control`, at
+/// s ∈ [0, 1].
+pub(crate) fn cubic<const K: usize>(
+    control: &[SVector<f64, K>; 4],
+    s: f64,
+) -> [SVector<f64, K>; 3] {
+    let [p0, p1, p2, p3] = *control;
+    let r = 1.0 - s;
+    let point =
+        p0 * (r * r * r) + p1 * (3.0 * r * r * s) + p2 * (3.0 * r * s * s) + p3 * (s * s * s);
+    let slope = ((p1 - p0) * (r * r) + (p2 - p1) * (2.0 * r * s) + (p3 - p2) * (s * s)) * 3.0;
+    let bend = ((p2 - p1 * 2.0 + p0) * r + (p3 - p2 * 2.0 + p1) * s) * 6.0;
+    [point, slope, bend]
+}
+
+/// The target and rate of a reference whose states `positions` follow a point moving
+/// at `speed` with acceleration `turn`: the positions take the point with rate `speed`;
+/// the `velocities`, if named, take `speed` with rate `turn`; the rest keep `base`, at
+/// rest.
+pub(crate) fn on_states<const N: usize, const K: usize>(
+    base: &SVector<f64, N>,
+    positions: &[usize; K],
+    velocities: Option<&[usize; K]>,
+    [point, speed, turn]: [SVector<f64, K>; 3],
+) -> (SVector<f64, N>, SVector<f64, N>) {
+    let mut target = *base;
+    let mut rate = SVector::zeros();
+    for k in 0..K {
+        target[positions[k]] = point[k];
+        rate[positions[k]] = speed[k];
+        if let Some(v) = velocities {
+            target[v[k]] = speed[k];
+            rate[v[k]] = turn[k];
+        }
+    }
+    (target, rate)
+}
+
+/// Every index below N, and no state named twice among the positions and the
+/// velocities (the later would overwrite the earlier's target without a word).
+pub(crate) fn check_state_indices<const N: usize>(
+    positions: &[usize],
+    velocities: Option<&[usize]>,
+) -> Result<(), FlopError> {
+    let rates = velocities.unwrap_or(&[]);
+    let all = || positions.iter().chain(rates);
+    if let Some(&beyond) = all().find(|&&i| i >= N) {
+        return Err(FlopError::SettingOutOfRange {
+            what: "a state index of the curve or path",
+            value: beyond as f64,
+            allowed: "each must be below the plant's number of states",
+        });
+    }
+    if let Some((_, &twice)) = all()
+        .enumerate()
+        .find(|&(k, i)| all().skip(k + 1).any(|j| j == i))
+    {
+        return Err(FlopError::SettingOutOfRange {
+            what: "a state index of the curve or path",
+            value: twice as f64,
+            allowed: "each state at most once among the positions and the velocities",
+        });
+    }
+    Ok(())
 }

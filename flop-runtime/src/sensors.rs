@@ -423,6 +423,10 @@ where
         self.inner.last_clip()
     }
 
+    fn current_cost(&self) -> Option<(crate::plant::CostSpec<N, M>, SVector<f64, M>)> {
+        self.inner.current_cost()
+    }
+
     fn estimate(&self) -> Option<crate::controller::Estimate<N>> {
         let p = self.ekf.covariance();
         Some(crate::controller::Estimate {

@@ -90,6 +90,10 @@ where
         self.inner.last_clip()
     }
 
+    fn current_cost(&self) -> Option<(crate::plant::CostSpec<N, M>, SVector<f64, M>)> {
+        self.inner.current_cost()
+    }
+
     fn estimate(&self) -> Option<crate::controller::Estimate<N>> {
         self.inner.estimate()
     }

@@ -16,8 +16,8 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::error::FlopError;
 use crate::outputs::{nearest_state, solve_output, Outputs};
-use crate::paths::{check_state_indices, Path};
-use crate::reference::Reference;
+use crate::paths::Path;
+use crate::reference::{check_state_indices, Reference};
 
 /// Goals in the outputs taken in turn: the reference is the state that puts the outputs
 /// at goal k (at rest: the states not moved keep `base`'s target) until the outputs are

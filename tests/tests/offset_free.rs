@@ -301,6 +301,11 @@ fn integral_action_removes_the_offset_and_does_not_wind_up_at_a_limit() {
         "{} {expected}",
         integral.shift()[0]
     );
+    // Its cost, for a run scored by the controller's own, is the user's target, not
+    // the shifted one the law aims at.
+    let (reported, _) = flop_runtime::Controller::current_cost(&integral).unwrap();
+    assert_eq!(reported.target[0], 1.0);
+    assert!(integral.shift()[0] != 0.0);
 
     // An input limit that cannot hold the disturbance: the shift does not grow while
     // the input sits at the limit.

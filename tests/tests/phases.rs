@@ -313,3 +313,51 @@ fn a_condition_of_its_own_may_be_a_closure_that_captures_a_waypoint() {
     schedule.control(0.0, &SVector::from([0.6, 0.0])).unwrap();
     assert_eq!(schedule.phase(), 1);
 }
+
+/// J scored by the controller's own cost as its phases change it: while the first
+/// phase holds the cart where it is, nothing accrues; by the given cost (the last
+/// phase's target) the same run pays ½ Q₁₁ · 1² per second from the start.
+#[test]
+fn the_run_may_score_j_by_the_controllers_own_cost_as_it_changes() {
+    use flop_runtime::CostSource;
+    let schedule = || {
+        Schedule::new(
+            Cart::default(),
+            [
+                Phase::new("hold", cart_cost(0.0)).until(Switch::AtTime(1.0)),
+                Phase::new("go", cart_cost(1.0)),
+            ],
+        )
+        .unwrap()
+    };
+    let fly = |source| {
+        let config = SimConfig {
+            control_period: 0.01,
+            cost_source: source,
+            ..SimConfig::new(6.0, 0.01)
+        };
+        simulate(
+            &Cart::default(),
+            &mut schedule(),
+            SVector::zeros(),
+            &cart_cost(1.0),
+            &SVector::zeros(),
+            &config,
+        )
+        .unwrap()
+    };
+    let (given, own) = (fly(CostSource::Given), fly(CostSource::Controller));
+    assert_eq!(given.x, own.x, "the scoring changes no state");
+    let at_one = given.t.iter().position(|&t| t >= 1.0 - 1e-9).unwrap();
+    // ½ · Q₁₁ · (0 − 1)² = 2 per second while the cart is held at 0.
+    assert!(
+        (given.cost[at_one] - 2.0).abs() < 1e-9,
+        "{}",
+        given.cost[at_one]
+    );
+    assert_eq!(own.cost[at_one], 0.0);
+    // From then on both score the same target.
+    let end = given.cost.len() - 1;
+    let gap = given.cost[end] - own.cost[end];
+    assert!((gap - 2.0).abs() < 1e-9, "{gap}");
+}

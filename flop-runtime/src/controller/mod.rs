@@ -106,6 +106,14 @@ pub trait Controller<const N: usize, const M: usize> {
     fn estimate(&self) -> Option<Estimate<N>> {
         None
     }
+
+    /// The cost the controller steers by now and its input reference u_T: its target,
+    /// weights and u_T as they change (a phase entered, a reference followed, a
+    /// disturbance estimated). A run told to ([`CostSource::Controller`](crate::sim::CostSource)) scores its J
+    /// by it; `None` (the default) for a controller without one.
+    fn current_cost(&self) -> Option<(CostSpec<N, M>, SVector<f64, M>)> {
+        None
+    }
 }
 
 /// A controller borrowed, `&mut dyn Controller` among them: the simulator takes it as
@@ -139,6 +147,10 @@ impl<C: Controller<N, M> + ?Sized, const N: usize, const M: usize> Controller<N,
 
     fn estimate(&self) -> Option<Estimate<N>> {
         (**self).estimate()
+    }
+
+    fn current_cost(&self) -> Option<(CostSpec<N, M>, SVector<f64, M>)> {
+        (**self).current_cost()
     }
 }
 
@@ -511,6 +523,10 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> Controller<N, M> for FlopCo
     fn penalty_term_values(&self, x: &SVector<f64, N>, values: &mut [f64]) {
         let x = angles::near_target(x, &self.cost.target, &P::ANGLE_STATES);
         self.plant.penalty_term_values(&x, values);
+    }
+
+    fn current_cost(&self) -> Option<(CostSpec<N, M>, SVector<f64, M>)> {
+        Some((self.cost, self.point.u_target))
     }
 }
 

@@ -17,6 +17,20 @@ pub enum Integrator {
     Rk4,
 }
 
+/// Which cost a run's J is scored by.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CostSource {
+    /// The cost given to [`simulate`](super::simulate), with its input reference: one
+    /// yardstick for every controller of a comparison.
+    #[default]
+    Given,
+    /// The cost the controller steers by at each control period
+    /// ([`Controller::current_cost`](crate::Controller::current_cost)): its target,
+    /// weights and u_T as a schedule, a reference or a disturbance estimate change
+    /// them; the given cost for a controller that reports none.
+    Controller,
+}
+
 /// The largest number of integrator steps of one run: time is k · step in f64, exact
 /// for integers up to 2⁵³.
 const MAX_STEPS: f64 = 9_007_199_254_740_992.0;
@@ -50,6 +64,9 @@ pub struct SimConfig<const M: usize> {
     /// [`SimError::TooManySamples`] before anything is allocated. Streaming with
     /// [`simulate_into`](super::simulate_into) and a recorder of your own has no such bound.
     pub max_samples: usize,
+    /// Which cost J is scored by: the given one (the default) or the controller's own
+    /// as it changes.
+    pub cost_source: CostSource,
 }
 
 /// The default [`SimConfig::max_samples`]: ten million samples, about 1.8 GB for a
@@ -69,6 +86,7 @@ impl<const M: usize> SimConfig<M> {
             u_min: SVector::repeat(f64::NEG_INFINITY),
             u_max: SVector::repeat(f64::INFINITY),
             max_samples: DEFAULT_MAX_SAMPLES,
+            cost_source: CostSource::Given,
         }
     }
 

@@ -19,7 +19,7 @@ use rand_distr::{Distribution, Normal};
 
 use nalgebra::SVector;
 
-pub use config::{Integrator, SimConfig, SimError, SimFailure, DEFAULT_MAX_SAMPLES};
+pub use config::{CostSource, Integrator, SimConfig, SimError, SimFailure, DEFAULT_MAX_SAMPLES};
 pub use perturbations::{Disturbance, DisturbanceKind, Perturbations, SensorNoise};
 pub use trajectory::{Recorder, Sample, Trajectory, MAX_RECORDED_TERMS};
 
@@ -75,7 +75,8 @@ pub fn step<P: Plant<N, M>, const N: usize, const M: usize>(
 /// Simulates the closed loop from `x0`. The controller is sampled at t = 0, T, 2T, …
 /// (T the control period) and its input, saturated, is held in between. J uses `cost`
 /// with `u_target` as the input reference, so that every controller of a comparison is
-/// scored against the same cost. On failure, the samples up to it come with the error.
+/// scored against the same cost, or, with [`SimConfig::cost_source`] set to
+/// [`CostSource::Controller`], the cost the controller steers by as it changes. On failure, the samples up to it come with the error.
 pub fn simulate<P, C, const N: usize, const M: usize>(
     plant: &P,
     controller: &mut C,
@@ -211,6 +212,8 @@ where
     let mut applied = SVector::<f64, M>::zeros();
     let mut asked = SVector::<f64, M>::zeros();
     let mut estimate = None;
+    // The cost J is scored by: the given one, or the controller's as it changes.
+    let mut scoring = (*cost, *u_target);
     for k in 0..=steps {
         let t = config.start + k as f64 * config.step;
         for (done, d) in impulses_done.iter_mut().zip(&extras.disturbances) {
@@ -236,6 +239,11 @@ where
             // only the simulator's acted, the controller's output.
             asked = controller.last_clip().unwrap_or(raw);
             estimate = controller.estimate();
+            if config.cost_source == CostSource::Controller {
+                if let Some(current) = controller.current_cost() {
+                    scoring = current;
+                }
+            }
             for jx in 0..M {
                 if !(extras.actuator_lag[jx] > 0.0) {
                     applied[jx] = command[jx];
@@ -259,8 +267,9 @@ where
         if k == steps || recorder.finished() {
             break;
         }
-        let running =
-            |s: &SVector<f64, N>, ua: &SVector<f64, M>| running_cost(plant, cost, u_target, s, ua);
+        let running = |s: &SVector<f64, N>, ua: &SVector<f64, M>| {
+            running_cost(plant, &scoring.0, &scoring.1, s, ua)
+        };
         let (next, next_applied, dj) = perturbed_step(
             plant,
             extras,
