@@ -271,6 +271,28 @@ impl Transcribed<6, 2> for arm::Arm {
     }
 }
 
+/// The arm with its torque limits in the cost: `Arm`'s dynamics (from its shared
+/// helper, transcribed above) and the input penalty w (τ₁/30)⁸ + w (τ₂/15)⁸.
+impl Transcribed<6, 2> for arm::ArmSoftLimits {
+    fn f<D: DualNum<Primitive = f64> + Copy>(
+        &self,
+        x: &SVector<D, 6>,
+        u: &SVector<D, 2>,
+    ) -> SVector<D, 6> {
+        let hard = self.hard();
+        hard.f(x, u)
+    }
+    fn g<D: DualNum<Primitive = f64> + Copy>(&self, _x: &SVector<D, 6>) -> D {
+        D::from(0.0)
+    }
+    fn gu<D: DualNum<Primitive = f64> + Copy>(&self, u: &SVector<D, 2>) -> D {
+        ((u[0] / 30.0).powi(8) + (u[1] / 15.0).powi(8)) * self.params.w_lim
+    }
+    fn sample(&self, rng: &mut StdRng) -> (SVector<f64, 6>, SVector<f64, 2>) {
+        arm::Arm::default().sample(rng)
+    }
+}
+
 #[test]
 fn arm_derivatives_with_its_disturbance_states() {
     let w = check_model(&arm::Arm::default(), POINTS, 17, TOL_DUAL, TOL_FD);
@@ -279,6 +301,8 @@ fn arm_derivatives_with_its_disturbance_states() {
     heavier.params.m2 += 0.3;
     heavier.params.friction = 0.2;
     check_model(&heavier, POINTS, 18, TOL_DUAL, TOL_FD);
+    let soft = arm::soft_limits(&arm::Arm::default(), 1000.0);
+    check_model(&soft, POINTS, 20, TOL_DUAL, TOL_FD);
 }
 
 #[test]

@@ -21,10 +21,9 @@ use flop_runtime::{
 };
 
 plant! {
-    /// A planar two-link arm: M(q) q̈ + c(q, q̇) + g(q) = τ + d, with d a torque at
-    /// each joint the model does not know (constant in the model, found by the
-    /// estimator).
-    pub Arm {
+    /// The arm's parameters and what its two plants compute alike: the joints'
+    /// accelerations, the obstacle's wall and the tip.
+    pub shared arm_model {
         params {
             /// Link 1's mass, kg.
             m1: 1.0,
@@ -48,6 +47,42 @@ plant! {
             /// How far outside the radius the obstacle is felt, m.
             reach: 0.05,
         }
+        /// q̈ = M(q)⁻¹(r) with r the joints' net torques (motor and disturbance, less
+        /// the Coriolis and centrifugal torques, gravity and friction).
+        fn accelerations(q1, q2, w1, w2, t1, t2, m1, m2, l1, l2, g, friction) {
+            // Uniform rods: centres of mass at half length, inertias m l² / 12.
+            let c1 = l1 / 2.0;
+            let c2 = l2 / 2.0;
+            let i1 = m1 * l1 * l1 / 12.0;
+            let i2 = m2 * l2 * l2 / 12.0;
+            let k = m2 * l1 * c2;
+            let m11 = i1 + i2 + m1 * c1 * c1 + m2 * (l1 * l1 + c2 * c2) + 2.0 * k * q2.cos();
+            let m12 = i2 + m2 * c2 * c2 + k * q2.cos();
+            let m22 = i2 + m2 * c2 * c2;
+            let det = m11 * m22 - m12 * m12;
+            let h1 = -k * q2.sin() * (2.0 * w1 * w2 + w2 * w2);
+            let h2 = k * q2.sin() * w1 * w1;
+            let g1 = (m1 * c1 + m2 * l1) * g * q1.cos() + m2 * c2 * g * (q1 + q2).cos();
+            let g2 = m2 * c2 * g * (q1 + q2).cos();
+            let r1 = t1 - h1 - g1 - friction * w1;
+            let r2 = t2 - h2 - g2 - friction * w2;
+            ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
+        }
+        /// The tip's position in the plane, m.
+        fn tip(q1, q2, l1, l2) = (l1 * q1.cos() + l2 * (q1 + q2).cos(), l1 * q1.sin() + l2 * (q1 + q2).sin());
+        /// The disc's wall: e^{−(gap / reach)}, gap the tip's distance from the disc's
+        /// edge, squared out of the square root.
+        fn wall(tx, ty, ox, oy, radius, reach) {
+            let dx = tx - ox;
+            let dy = ty - oy;
+            (-(dx * dx + dy * dy - radius * radius) / (2.0 * radius * reach)).exp()
+        }
+    }
+
+    /// A planar two-link arm: M(q) q̈ + c(q, q̇) + g(q) = τ + d, with d a torque at
+    /// each joint the model does not know (constant in the model, found by the
+    /// estimator).
+    pub Arm {
         state {
             /// Shoulder angle from the horizontal, rad.
             q1,
@@ -69,27 +104,11 @@ plant! {
             tau2,
         }
         dynamics {
-            // Uniform rods: centres of mass at half length, inertias m l² / 12.
-            let c1 = l1 / 2.0;
-            let c2 = l2 / 2.0;
-            let i1 = m1 * l1 * l1 / 12.0;
-            let i2 = m2 * l2 * l2 / 12.0;
-            let k = m2 * l1 * c2;
-            let m11 = i1 + i2 + m1 * c1 * c1 + m2 * (l1 * l1 + c2 * c2) + 2.0 * k * q2.cos();
-            let m12 = i2 + m2 * c2 * c2 + k * q2.cos();
-            let m22 = i2 + m2 * c2 * c2;
-            let det = m11 * m22 - m12 * m12;
-            // Coriolis and centrifugal torques, gravity, friction.
-            let h1 = -k * q2.sin() * (2.0 * w1 * w2 + w2 * w2);
-            let h2 = k * q2.sin() * w1 * w1;
-            let g1 = (m1 * c1 + m2 * l1) * g * q1.cos() + m2 * c2 * g * (q1 + q2).cos();
-            let g2 = m2 * c2 * g * (q1 + q2).cos();
-            let r1 = tau1 + d1 - h1 - g1 - friction * w1;
-            let r2 = tau2 + d2 - h2 - g2 - friction * w2;
+            let (a1, a2) = accelerations(q1, q2, w1, w2, tau1 + d1, tau2 + d2, m1, m2, l1, l2, g, friction);
             der(q1) = w1;
             der(q2) = w2;
-            der(w1) = (m22 * r1 - m12 * r2) / det;
-            der(w2) = (m11 * r2 - m12 * r1) / det;
+            der(w1) = a1;
+            der(w2) = a2;
         }
         cost {
             target { q1: 0.3, q2: 1.2, w1: 0.0, w2: 0.0, d1: 0.0, d2: 0.0 }
@@ -98,20 +117,46 @@ plant! {
             // s² + (Δτ Q_v/ρ) s + Δτ² Q_p/ρ: about a double pole at −12 rad/s here.
             Q = diag(14400.0, 14400.0, 240.0, 240.0, 0.0, 0.0);
             R = diag(1.0, 1.0);
-            // The tip kept off a disc: a wall that grows as e^{−(gap / reach)}, gap the
-            // tip's distance from the disc's edge, squared out of the square root.
-            let tx = l1 * q1.cos() + l2 * (q1 + q2).cos();
-            let ty = l1 * q1.sin() + l2 * (q1 + q2).sin();
-            let dx = tx - ox;
-            let dy = ty - oy;
-            penalty obstacle = w_obs * (-(dx * dx + dy * dy - radius * radius) / (2.0 * radius * reach)).exp();
+            let (tx, ty) = tip(q1, q2, l1, l2);
+            penalty obstacle = w_obs * wall(tx, ty, ox, oy, radius, reach);
             dtau = 0.1;
         }
         output {
             /// The tip's position in the plane, m: the task space references are
             /// given in (`OutputWaypoints`, `OutputPath`).
-            tip_x = l1 * q1.cos() + l2 * (q1 + q2).cos();
-            tip_y = l1 * q1.sin() + l2 * (q1 + q2).sin();
+            let (x, y) = tip(q1, q2, l1, l2);
+            tip_x = x;
+            tip_y = y;
+        }
+    }
+
+    /// [`Arm`] with its torque limits in the cost as well, a steep even power of each
+    /// torque over its limit (thesis eq 108-110: the law minimises Ψ(u) with it, so a
+    /// torque near its limit is traded against the others, not cut). The DSL derives
+    /// no plant from another: the sections below repeat `Arm`'s but for the input
+    /// penalty.
+    pub ArmSoftLimits {
+        params {
+            /// The limits' weight.
+            w_lim: 1.0,
+        }
+        state { q1, q2, w1, w2, d1: disturbance, d2: disturbance }
+        input { tau1, tau2 }
+        dynamics {
+            let (a1, a2) = accelerations(q1, q2, w1, w2, tau1 + d1, tau2 + d2, m1, m2, l1, l2, g, friction);
+            der(q1) = w1;
+            der(q2) = w2;
+            der(w1) = a1;
+            der(w2) = a2;
+        }
+        cost {
+            target { q1: 0.3, q2: 1.2, w1: 0.0, w2: 0.0, d1: 0.0, d2: 0.0 }
+            Q = diag(14400.0, 14400.0, 240.0, 240.0, 0.0, 0.0);
+            R = diag(1.0, 1.0);
+            let (tx, ty) = tip(q1, q2, l1, l2);
+            penalty obstacle = w_obs * wall(tx, ty, ox, oy, radius, reach);
+            input_penalty = w_lim * ((tau1 / 30.0).powi(8) + (tau2 / 15.0).powi(8));
+            dtau = 0.1;
         }
     }
 }
@@ -256,6 +301,77 @@ pub fn reach_past(
             compensation,
             seed,
         ),
+    }
+}
+
+/// [`reach_past`] with the torque limits in the cost as well ([`ArmSoftLimits`], its
+/// limits' weight `weight`), the disturbance states followed; the hard limits stay as
+/// the backstop (clamped), so the torques never leave the motors' range.
+#[allow(clippy::too_many_arguments)] // reach's, and the two things this one varies
+pub fn reach_with_soft_limits(
+    truth: &Arm,
+    start: [f64; 2],
+    goal: [f64; 2],
+    seconds: f64,
+    seed: u64,
+    obstacle: Option<Obstacle>,
+    weight: f64,
+) -> Result<Reach, ReachError> {
+    let (model, truth) = with_obstacle(truth, obstacle);
+    let joints = joints_towards(&model, goal, start)?;
+    let cost = weights_at(&model, joints);
+    let (lower, upper) = limits();
+    let mut flop = FlopController::new(soft_limits(&model, weight), cost)?;
+    flop.set_input_limits(lower, upper)?;
+    fly(
+        &truth,
+        model,
+        flop,
+        &cost,
+        start,
+        &[goal],
+        seconds,
+        Compensation::Disturbance,
+        seed,
+    )
+}
+
+/// `model` as an [`ArmSoftLimits`] with its limits' weight `weight`.
+pub fn soft_limits(model: &Arm, weight: f64) -> ArmSoftLimits {
+    let p = &model.params;
+    ArmSoftLimits::new(ArmSoftLimitsParams {
+        m1: p.m1,
+        m2: p.m2,
+        l1: p.l1,
+        l2: p.l2,
+        g: p.g,
+        friction: p.friction,
+        w_obs: p.w_obs,
+        ox: p.ox,
+        oy: p.oy,
+        radius: p.radius,
+        reach: p.reach,
+        w_lim: weight,
+    })
+}
+
+impl ArmSoftLimits {
+    /// The same arm without the limits in its cost.
+    pub fn hard(&self) -> Arm {
+        let p = &self.params;
+        Arm::new(ArmParams {
+            m1: p.m1,
+            m2: p.m2,
+            l1: p.l1,
+            l2: p.l2,
+            g: p.g,
+            friction: p.friction,
+            w_obs: p.w_obs,
+            ox: p.ox,
+            oy: p.oy,
+            radius: p.radius,
+            reach: p.reach,
+        })
     }
 }
 

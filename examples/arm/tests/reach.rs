@@ -220,6 +220,60 @@ fn a_long_reach_past_a_disc_keeps_its_direction_when_scaled_and_whirls_when_clam
     }
 }
 
+/// The share of the samples at which the law asked for a torque beyond a motor's
+/// limit.
+fn asked_beyond(run: &arm::Reach) -> f64 {
+    let beyond = run
+        .trajectory
+        .asked
+        .iter()
+        .filter(|u| u[0].abs() > TORQUE_LIMITS[0] || u[1].abs() > TORQUE_LIMITS[1])
+        .count();
+    beyond as f64 / run.trajectory.asked.len() as f64
+}
+
+#[test]
+fn with_the_limits_in_its_cost_the_long_reach_asks_for_no_torque_beyond_them() {
+    use flop_runtime::Saturation;
+    // The weight (1000) was chosen on seed 7; seeds 1-3 here. The clamp of the same
+    // reach whirls and, on these seeds, cuts into the disc.
+    for seed in 1..=3 {
+        let model = Arm::default();
+        let soft =
+            arm::reach_with_soft_limits(&model, FAR_START, goal(), 4.0, seed, Some(DISC), 1000.0)
+                .unwrap();
+        assert_eq!(asked_beyond(&soft), 0.0, "seed {seed}");
+        assert!(soft.clearance > 0.02, "seed {seed}: {}", soft.clearance);
+        assert!(soft.tip_error < 1e-3, "seed {seed}: {}", soft.tip_error);
+        assert!(
+            widest_swing(&soft) < 1.0,
+            "seed {seed}: {}",
+            widest_swing(&soft)
+        );
+        let clamped = arm::reach_past(
+            &model,
+            FAR_START,
+            goal(),
+            4.0,
+            Compensation::Disturbance,
+            seed,
+            Some(DISC),
+            Saturation::Clamp,
+        )
+        .unwrap();
+        assert!(
+            clamped.clearance < 0.0,
+            "seed {seed}: {}",
+            clamped.clearance
+        );
+        assert!(
+            asked_beyond(&clamped) > 0.25,
+            "seed {seed}: {}",
+            asked_beyond(&clamped)
+        );
+    }
+}
+
 #[test]
 fn the_trajectory_records_the_estimate_and_what_the_limits_cut() {
     let run = reach(&heavier(), START, goal(), 2.0, Compensation::Disturbance, 1).unwrap();
