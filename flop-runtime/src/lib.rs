@@ -95,8 +95,8 @@ pub use reference::{CubicBezier, Reference, Tracking, Waypoints};
 #[cfg(feature = "std")]
 pub use sim::{
     simulate, simulate_into, simulate_with, CostSource, Disturbance, DisturbanceKind, Integrator,
-    Perturbations, Recorder, Sample, SensorNoise, SimConfig, SimError, SimFailure, Trajectory,
-    MAX_RECORDED_TERMS,
+    Perturbations, Recorder, Sample, SensorNoise, SimConfig, SimError, SimFailure, StepTimes,
+    Trajectory, MAX_RECORDED_TERMS,
 };
 pub use supervised::Supervised;
 pub use task_space::{OutputPath, OutputWaypoints};

@@ -173,8 +173,27 @@ pub fn cholesky_solve<const N: usize>(
 }
 
 /// The inverse of a symmetric positive definite matrix, by Cholesky on the stack (one
-/// solve per unit vector); `None` if it is not positive definite.
+/// solve per unit vector); `None` if it is not positive definite. A diagonal matrix (as
+/// the DSL's `diag(..)` makes) takes the same operations entry by entry, (1/√d)/√d, so
+/// its inverse is the one the factorisation gives, to the bit, in O(K²) instead of
+/// O(K⁴).
 pub fn spd_inverse<const K: usize>(m: &SMatrix<f64, K, K>) -> Option<SMatrix<f64, K, K>> {
+    if is_diagonal(m) {
+        let mut inverse = SMatrix::<f64, K, K>::zeros();
+        for i in 0..K {
+            let d = m[(i, i)];
+            if !(d > 0.0) {
+                return None;
+            }
+            let root = d.sqrt();
+            let entry = (1.0 / root) / root;
+            if !entry.is_finite() {
+                return None;
+            }
+            inverse[(i, i)] = entry;
+        }
+        return Some(inverse);
+    }
     let mut inverse = SMatrix::<f64, K, K>::zeros();
     for j in 0..K {
         let column = cholesky_solve(m, &SVector::<f64, K>::from_fn(|i, _| f64::from(i == j)))?;
@@ -254,8 +273,18 @@ fn power_of_two_at_least(v: f64) -> f64 {
     p
 }
 
-/// The smallest eigenvalue of a symmetric matrix ([`symmetric_eigenvalues`]).
+/// Whether every entry off the diagonal is exactly zero.
+pub fn is_diagonal<const K: usize>(m: &SMatrix<f64, K, K>) -> bool {
+    (0..K).all(|j| (0..K).all(|i| i == j || m[(i, j)] == 0.0))
+}
+
+/// The smallest eigenvalue of a symmetric matrix ([`symmetric_eigenvalues`]); of a
+/// diagonal one, its smallest diagonal entry (what the rotations, which have nothing to
+/// rotate, would return).
 pub fn min_symmetric_eigenvalue<const K: usize>(m: &SMatrix<f64, K, K>) -> f64 {
+    if is_diagonal(m) {
+        return m.diagonal().iter().fold(f64::INFINITY, |a, &v| a.min(v));
+    }
     symmetric_eigenvalues(m)
         .iter()
         .fold(f64::INFINITY, |a, &v| a.min(v))
@@ -378,6 +407,40 @@ mod tests {
     /// bounds: the oracle of the solves written here.
     fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> nalgebra::DMatrix<f64> {
         nalgebra::DMatrix::from_fn(R, C, |i, j| m[(i, j)])
+    }
+
+    #[test]
+    fn a_diagonal_inverse_and_eigenvalue_are_the_general_routes_to_the_bit() {
+        let d = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::from([3.0, 0.1, 7e5]));
+        let shortcut = spd_inverse(&d).unwrap();
+        for j in 0..3 {
+            let unit = SVector::<f64, 3>::from_fn(|i, _| f64::from(i == j));
+            let column = cholesky_solve(&d, &unit).unwrap();
+            assert_eq!(shortcut.column(j), column.column(0));
+        }
+        let mut negative = d;
+        negative[(1, 1)] = -2.5;
+        assert_eq!(min_symmetric_eigenvalue(&negative), -2.5);
+        assert_eq!(
+            symmetric_eigenvalues(&negative)
+                .iter()
+                .fold(f64::INFINITY, |a, &v| a.min(v)),
+            -2.5
+        );
+        assert!(spd_inverse(&negative).is_none());
+        let mut zero = d;
+        zero[(0, 0)] = 0.0;
+        assert!(spd_inverse(&zero).is_none());
+        // A subnormal entry whose inverse overflows is refused, as the solve refuses it.
+        let mut tiny = d;
+        tiny[(2, 2)] = 1e-310;
+        assert_eq!(
+            spd_inverse(&tiny).is_none(),
+            cholesky_solve(&tiny, &SVector::from([0.0, 0.0, 1.0])).is_none()
+        );
+        assert!(
+            is_diagonal(&d) && !is_diagonal(&SMatrix::<f64, 2, 2>::from([[1.0, 0.1], [0.1, 1.0]]))
+        );
     }
 
     #[test]

@@ -43,6 +43,9 @@ fn check_symmetric<const K: usize>(
     m: &SMatrix<f64, K, K>,
     matrix: &'static str,
 ) -> Result<(), FlopError> {
+    if crate::linalg::is_diagonal(m) {
+        return Ok(());
+    }
     let asymmetry = (m - m.transpose())
         .iter()
         .fold(0.0f64, |a, v| a.max(v.abs()));
@@ -70,6 +73,28 @@ pub(crate) fn check_semidefinite<const K: usize>(
 /// Checks that a cost is usable: finite entries, Δτ > 0, Q and S symmetric positive
 /// semi-definite, R symmetric positive definite.
 pub fn check_cost<const N: usize, const M: usize>(cost: &CostSpec<N, M>) -> Result<(), FlopError> {
+    checked_cost(cost, None).map(|_| ())
+}
+
+/// A cost already checked, and its R⁻¹: [`checked_cost`] does not check again the
+/// weights a new cost shares with it.
+pub(crate) struct Known<'a, const N: usize, const M: usize> {
+    /// The cost.
+    pub cost: &'a CostSpec<N, M>,
+    /// Its R⁻¹.
+    pub r_inv: &'a SMatrix<f64, M, M>,
+}
+
+/// [`check_cost`], returning R⁻¹; the weights (Q, S, R) equal to `known`'s are not
+/// checked again (a change of Δτ or of the target alone checks only those), and R⁻¹ is
+/// then `known`'s. The errors come in [`check_cost`]'s order.
+pub(crate) fn checked_cost<const N: usize, const M: usize>(
+    cost: &CostSpec<N, M>,
+    known: Option<Known<'_, N, M>>,
+) -> Result<SMatrix<f64, M, M>, FlopError> {
+    let same_q = known.as_ref().is_some_and(|k| k.cost.q == cost.q);
+    let same_s = known.as_ref().is_some_and(|k| k.cost.s == cost.s);
+    let same_r = known.as_ref().is_some_and(|k| k.cost.r == cost.r);
     let finite = |ok: bool, what| {
         if ok {
             Ok(())
@@ -78,17 +103,21 @@ pub fn check_cost<const N: usize, const M: usize>(cost: &CostSpec<N, M>) -> Resu
         }
     };
     finite(cost.target.iter().all(|v| v.is_finite()), "the target")?;
-    finite(cost.q.iter().all(|v| v.is_finite()), "Q")?;
-    finite(cost.s.iter().all(|v| v.is_finite()), "S")?;
-    finite(cost.r.iter().all(|v| v.is_finite()), "R")?;
+    finite(same_q || cost.q.iter().all(|v| v.is_finite()), "Q")?;
+    finite(same_s || cost.s.iter().all(|v| v.is_finite()), "S")?;
+    finite(same_r || cost.r.iter().all(|v| v.is_finite()), "R")?;
     if !(cost.dtau.is_finite() && cost.dtau > 0.0 && (1.0 / cost.dtau).is_finite()) {
         return Err(FlopError::InvalidDtau(cost.dtau));
     }
-    check_semidefinite(&cost.q, "Q")?;
-    check_semidefinite(&cost.s, "S")?;
-    check_symmetric(&cost.r, "R")?;
-    if crate::linalg::spd_inverse(&cost.r).is_none() {
-        return Err(FlopError::NotPositiveDefinite);
+    if !same_q {
+        check_semidefinite(&cost.q, "Q")?;
     }
-    Ok(())
+    if !same_s {
+        check_semidefinite(&cost.s, "S")?;
+    }
+    if let (true, Some(k)) = (same_r, known) {
+        return Ok(*k.r_inv);
+    }
+    check_symmetric(&cost.r, "R")?;
+    crate::linalg::spd_inverse(&cost.r).ok_or(FlopError::NotPositiveDefinite)
 }

@@ -231,12 +231,18 @@ impl Output {
 
     /// Stages `traj` of plant `P` as the CSV file `name`, with the plant's state and
     /// input names as the header (and the phase and named penalty terms, when the
-    /// trajectory has them).
+    /// trajectory has them), and says the controller's step times (median, 99th
+    /// percentile, longest) when the run timed them.
     pub fn trajectory<P: Plant<N, M>, const N: usize, const M: usize>(
         &mut self,
         name: &str,
         traj: &Trajectory<N, M>,
     ) -> Result<(), crate::StudyError> {
+        // The controller's step time, as acados and CasADi report their solver's: it
+        // differs from run to run, so it is said, not written to the file.
+        if let Some(times) = traj.step_time_summary() {
+            crate::say!("{name}: controller step {times}");
+        }
         self.set
             .add_trajectory::<P, N, M>(self.dir.join(name), traj)
             .map_err(crate::StudyError::Output)

@@ -734,6 +734,13 @@ fn a_campaign_run_is_replayed_alone_with_its_files() {
         "J {j:.5} not in {replay}"
     );
     assert!(dir.join("scalar/default/run.csv").exists());
+    // The controller's step time is said beside the results, as a solver's time is.
+    assert!(
+        replay.contains("run.csv: controller step median ")
+            && replay.contains("99th percentile")
+            && replay.contains(" steps"),
+        "{replay}"
+    );
     // The drawn scenario's settings are what --print-config shows of the replay.
     let printed = ok(&[
         "run",

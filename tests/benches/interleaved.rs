@@ -142,6 +142,7 @@ fn cartpole(rounds: usize) {
         eq84.clone(),
         eq84.clone(),
     );
+    let (mut redtau, mut recost_and_target) = (eq84.clone(), eq84.clone());
     let mut eq97 = FlopController::new(plant, CartPole::default_cost()).expect("controller");
     // The swing-up study's LQR (the energy method's catch): what a linear feedback costs.
     let mut lqr = lqr_design(&plant, &catch_cost())
@@ -253,13 +254,36 @@ fn cartpole(rounds: usize) {
             }),
         ),
         (
-            "set_cost (checks, R⁻¹, u_T, B, 𝒜)",
+            "set_cost, Q (Q checked; R⁻¹, u_T, B, 𝒜 kept)",
             Box::new(|| {
                 sum(&mut |x| {
                     let mut c = cost;
                     c.q[(0, 0)] = 10.0 + x[0].abs();
                     recost.set_cost(c).unwrap();
                     recost.g()[(0, 0)]
+                })
+            }),
+        ),
+        (
+            "set_cost, Δτ (nothing re-checked but Δτ)",
+            Box::new(|| {
+                sum(&mut |x| {
+                    let mut c = cost;
+                    c.dtau = 0.2 + 0.01 * x[0].abs();
+                    redtau.set_cost(c).unwrap();
+                    redtau.g()[(0, 0)]
+                })
+            }),
+        ),
+        (
+            "set_cost, Q and the target (u_T, B, 𝒜 re-made)",
+            Box::new(|| {
+                sum(&mut |x| {
+                    let mut c = cost;
+                    c.q[(0, 0)] = 10.0 + x[0].abs();
+                    c.target[0] = x[0];
+                    recost_and_target.set_cost(c).unwrap();
+                    recost_and_target.g()[(0, 0)]
                 })
             }),
         ),

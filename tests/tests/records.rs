@@ -128,3 +128,66 @@ fn a_recorder_logs_what_a_wrapper_would_have_had_to_forward() {
     let (_, _, asked, command) = log[0];
     assert!(asked > 0.5 && command == 0.5, "{asked} {command}");
 }
+
+/// The simulator times each of the controller's steps: one time per control period,
+/// on the samples where the controller was called and no others, kept out of the CSV.
+#[test]
+fn each_controller_step_is_timed_and_summarised() {
+    let plant = Mass::default();
+    let mut flop = FlopController::new(plant, Mass::default_cost()).unwrap();
+    let config = SimConfig {
+        control_period: 0.01,
+        ..SimConfig::new(2.0, 0.001)
+    };
+    let traj = simulate(
+        &plant,
+        &mut flop,
+        SVector::zeros(),
+        &Mass::default_cost(),
+        &SVector::zeros(),
+        &config,
+    )
+    .unwrap();
+    assert_eq!(traj.step_times.len(), 200);
+    assert!(traj.step_times.iter().all(|&t| t >= 0.0 && t.is_finite()));
+    let summary = traj.step_time_summary().unwrap();
+    assert_eq!(summary.steps, 200);
+    assert!(summary.median <= summary.p99 && summary.p99 <= summary.max);
+    assert!(summary.max > 0.0);
+    let text = summary.to_string();
+    assert!(
+        text.starts_with("median ") && text.ends_with(" over 200 steps"),
+        "{text}"
+    );
+    let mut csv = Vec::new();
+    traj.write_csv(&mut csv, &Mass::STATE_NAMES, &Mass::INPUT_NAMES)
+        .unwrap();
+    let csv = String::from_utf8(csv).unwrap();
+    assert_eq!(csv.lines().next(), Some("t,x,v,u,J,phase"));
+    // A recorder sees a step time on the samples of a control period only.
+    let mut timed = Vec::new();
+    let mut recorder = |s: &Sample<'_, 2, 1>| timed.push(s.step_time.is_some());
+    simulate_into(
+        &plant,
+        &mut flop,
+        SVector::zeros(),
+        &Mass::default_cost(),
+        &SVector::zeros(),
+        &config,
+        &Perturbations::default(),
+        &mut recorder,
+    )
+    .unwrap();
+    let expected: Vec<bool> = (0..timed.len()).map(|k| k % 10 == 0 && k < 2000).collect();
+    assert_eq!(timed, expected);
+    // Quantiles by nearest rank, of the finite times only.
+    let made = flop_runtime::Trajectory::<2, 1> {
+        step_times: vec![3.0, 1.0, f64::NAN, 2.0],
+        ..Default::default()
+    };
+    let s = made.step_time_summary().unwrap();
+    assert_eq!((s.steps, s.median, s.p99, s.max), (3, 2.0, 3.0, 3.0));
+    assert!(flop_runtime::Trajectory::<2, 1>::default()
+        .step_time_summary()
+        .is_none());
+}

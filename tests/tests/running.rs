@@ -180,6 +180,81 @@ fn a_new_cost_gives_the_controller_built_for_it_and_changes_the_law_with_s() {
     assert_eq!(*running.g(), -SMatrix::<f64, 4, 4>::identity() / plain.dtau);
 }
 
+/// `set_cost` re-makes only what a change reaches (the weights that changed are checked,
+/// R⁻¹ kept with R, u_T, B and 𝒜 kept with the target): after each change of one
+/// thing, and of several, the controller is the one built for the new cost, to the
+/// bit; and a refused change, found on the shorter path, leaves it as it was.
+#[test]
+fn each_kind_of_cost_change_gives_the_controller_built_for_it() {
+    let plant = CartPole::default();
+    let base = CartPole::default_cost();
+    let mut running = FlopController::new(plant, base).unwrap();
+    let mut rng = StdRng::seed_from_u64(9);
+    let states: Vec<SVector<f64, 4>> = (0..100)
+        .map(|_| SVector::from_fn(|_, _| rng.gen_range(-1.0..1.0)))
+        .collect();
+    let mut cost = base;
+    type Change = fn(&mut flop_runtime::CostSpec<4, 1>);
+    let changes: [(&str, Change); 7] = [
+        ("Q", |c| c.q[(0, 0)] *= 3.0),
+        ("dtau", |c| c.dtau *= 0.7),
+        ("R", |c| c.r[(0, 0)] *= 2.0),
+        ("S", |c| c.s[(3, 3)] += 0.5),
+        ("S off", |c| c.s = SMatrix::zeros()),
+        ("the target", |c| c.target[0] = 0.4),
+        ("Q, R and the target", |c| {
+            c.q[(1, 1)] += 1.0;
+            c.r[(0, 0)] *= 0.5;
+            c.target[0] = -0.2;
+        }),
+    ];
+    for (what, change) in changes {
+        change(&mut cost);
+        running.set_cost(cost).unwrap();
+        let mut fresh = FlopController::new(plant, cost).unwrap();
+        for x in &states {
+            assert_eq!(
+                running.control(x),
+                fresh.control(x),
+                "after {what}, at {x:?}"
+            );
+        }
+        assert_eq!(
+            (running.g(), running.target_input(), running.cost()),
+            (fresh.g(), fresh.target_input(), fresh.cost()),
+            "after {what}"
+        );
+    }
+    // Refusals on the diagonal paths: Q with a negative entry, R with a zero, each with
+    // the error a full check gives, the controller as it was.
+    let probe = states[0];
+    let before = running.control(&probe).unwrap();
+    running.reset();
+    let mut negative = cost;
+    negative.q[(2, 2)] = -1.0;
+    assert_eq!(
+        running.set_cost(negative),
+        Err(FlopError::NotPositiveSemiDefinite {
+            matrix: "Q",
+            min_eigenvalue: -1.0
+        })
+    );
+    let mut singular = cost;
+    singular.r[(0, 0)] = 0.0;
+    assert_eq!(
+        running.set_cost(singular),
+        Err(FlopError::NotPositiveDefinite)
+    );
+    let mut nan = cost;
+    nan.dtau = f64::NAN;
+    assert!(matches!(
+        running.set_cost(nan),
+        Err(FlopError::InvalidDtau(_))
+    ));
+    assert_eq!(running.control(&probe).unwrap(), before);
+    assert_eq!(*running.cost(), cost);
+}
+
 #[test]
 fn an_input_reference_is_kept_by_a_new_target() {
     // Eq 111's controllers keep their given u_T when re-targeted.

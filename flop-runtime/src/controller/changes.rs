@@ -78,15 +78,24 @@ impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// [`FlopController::new`] checks them. G becomes −I/Δτ of the new cost (a G set by
     /// [`FlopController::set_g`], such as the LQR-matched one, depends on the old
     /// weights: set it again). The law follows the new cost (eq 97 when S ≠ 0).
+    ///
+    /// What the change leaves alone is not re-made: the weights equal to the current
+    /// ones are not checked again (R⁻¹ kept with R), and with the target unchanged
+    /// u_T, B and 𝒜 are kept (`docs/performance.md`: a change of Q costs about a step).
     pub fn set_cost(&mut self, cost: CostSpec<N, M>) -> Result<(), FlopError> {
-        let tuning = Tuning::new::<P>(&cost, None)?;
-        let point = Operating::new(
-            &self.plant,
-            &cost,
-            &tuning,
-            self.linearisation,
-            &self.reference,
-        )?;
+        let tuning = self.tuning.reweighted::<P>(&self.cost, &cost)?;
+        let point = if cost.target == self.cost.target {
+            self.point
+                .reweighted::<P>(&self.cost, &cost, &tuning, self.linearisation)?
+        } else {
+            Operating::new(
+                &self.plant,
+                &cost,
+                &tuning,
+                self.linearisation,
+                &self.reference,
+            )?
+        };
         (self.cost, self.tuning, self.point, self.custom_g) = (cost, tuning, point, None);
         Ok(())
     }

@@ -18,7 +18,7 @@ use crate::equilibrium;
 use crate::error::FlopError;
 use crate::linalg;
 use crate::plant::{CostSpec, Plant, Shift};
-use crate::validate::check_cost;
+use crate::validate::{checked_cost, Known};
 
 /// Where u_T comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,7 +64,32 @@ impl<const N: usize, const M: usize> Tuning<N, M> {
         cost: &CostSpec<N, M>,
         custom_g: Option<&SMatrix<f64, N, N>>,
     ) -> Result<Self, FlopError> {
-        check_cost(cost)?;
+        let r_inv = checked_cost(cost, None)?;
+        Self::from_checked::<P>(cost, custom_g, r_inv)
+    }
+
+    /// The tuning of `cost`, which replaces `old` (this tuning's cost), G = −I/Δτ: the
+    /// weights `cost` shares with `old` are not checked again and R⁻¹ is kept when R
+    /// is, so a change of Δτ or of one weight costs what it changes.
+    pub fn reweighted<P: Plant<N, M>>(
+        &self,
+        old: &CostSpec<N, M>,
+        cost: &CostSpec<N, M>,
+    ) -> Result<Self, FlopError> {
+        let known = Known {
+            cost: old,
+            r_inv: &self.r_inv,
+        };
+        let r_inv = checked_cost(cost, Some(known))?;
+        Self::from_checked::<P>(cost, None, r_inv)
+    }
+
+    /// The tuning of a checked `cost` with its R⁻¹.
+    fn from_checked<P: Plant<N, M>>(
+        cost: &CostSpec<N, M>,
+        custom_g: Option<&SMatrix<f64, N, N>>,
+        r_inv: SMatrix<f64, M, M>,
+    ) -> Result<Self, FlopError> {
         if has_s(cost) && P::HAS_INPUT_PENALTY {
             return Err(FlopError::UnsupportedCost {
                 law: "input-penalty law (eq 108-110)",
@@ -72,7 +97,6 @@ impl<const N: usize, const M: usize> Tuning<N, M> {
                 hint: "use S or an input penalty, not both",
             });
         }
-        let r_inv = linalg::spd_inverse(&cost.r).ok_or(FlopError::NotPositiveDefinite)?;
         let g = match custom_g {
             Some(g) => *g,
             None => -SMatrix::identity() / cost.dtau,
@@ -80,9 +104,7 @@ impl<const N: usize, const M: usize> Tuning<N, M> {
         Ok(Self {
             g,
             g_shift: scalar_shift(&g),
-            q_diagonal: (0..N)
-                .all(|i| (0..N).all(|j| i == j || cost.q[(i, j)] == 0.0))
-                .then(|| cost.q.diagonal()),
+            q_diagonal: linalg::is_diagonal(&cost.q).then(|| cost.q.diagonal()),
             r_inv,
         })
     }
@@ -172,16 +194,7 @@ impl<const N: usize, const M: usize> Operating<N, M> {
         if !(linalg::all_finite(&input_jacobian) && linalg::all_finite(&offset)) {
             return Err(FlopError::NonFiniteTarget);
         }
-        let law = if P::HAS_INPUT_PENALTY {
-            Law::InputPenalty
-        } else if has_s(cost) {
-            Law::Weighted(STerms::new(&b, &cost.s, &cost.r)?)
-        } else {
-            Law::Plain
-        };
-        let fast = matches!(law, Law::Plain)
-            && linearisation != InputLinearisation::EveryStep
-            && input_jacobian.iter().all(|&v| v == 0.0);
+        let law = law_of::<P, N, M>(&b, cost)?;
         Ok(Self {
             u_target,
             b,
@@ -191,7 +204,56 @@ impl<const N: usize, const M: usize> Operating<N, M> {
             target_rate,
             reference_residual,
             law,
-            fast,
+            fast: is_fast(&law, linearisation, &input_jacobian),
         })
     }
+
+    /// This operating point under new weights, for a cost whose target (and reference
+    /// and parameters) are this point's: u_T, B, 𝒜 and the offset are kept (they
+    /// depend on the target alone), R⁻¹Bᵀ and the law's matrices re-made, the latter
+    /// only when S or R changed (`old` the cost this point was made for).
+    pub fn reweighted<P: Plant<N, M>>(
+        &self,
+        old: &CostSpec<N, M>,
+        cost: &CostSpec<N, M>,
+        tuning: &Tuning<N, M>,
+        linearisation: InputLinearisation,
+    ) -> Result<Self, FlopError> {
+        let law = if old.s == cost.s && old.r == cost.r {
+            self.law
+        } else {
+            law_of::<P, N, M>(&self.b, cost)?
+        };
+        Ok(Self {
+            gain: tuning.r_inv * self.b.transpose(),
+            law,
+            fast: is_fast(&law, linearisation, &self.input_jacobian),
+            ..*self
+        })
+    }
+}
+
+/// The law `cost` calls for, with its matrices for `b`.
+fn law_of<P: Plant<N, M>, const N: usize, const M: usize>(
+    b: &SMatrix<f64, N, M>,
+    cost: &CostSpec<N, M>,
+) -> Result<Law<N, M>, FlopError> {
+    Ok(if P::HAS_INPUT_PENALTY {
+        Law::InputPenalty
+    } else if has_s(cost) {
+        Law::Weighted(STerms::new(b, &cost.s, &cost.r)?)
+    } else {
+        Law::Plain
+    })
+}
+
+/// Whether the step is the hot path: eq 84 with a fixed B and 𝒜 = 0.
+fn is_fast<const N: usize, const M: usize>(
+    law: &Law<N, M>,
+    linearisation: InputLinearisation,
+    input_jacobian: &SMatrix<f64, N, N>,
+) -> bool {
+    matches!(law, Law::Plain)
+        && linearisation != InputLinearisation::EveryStep
+        && input_jacobian.iter().all(|&v| v == 0.0)
 }

@@ -21,7 +21,7 @@ use nalgebra::SVector;
 
 pub use config::{CostSource, Integrator, SimConfig, SimError, SimFailure, DEFAULT_MAX_SAMPLES};
 pub use perturbations::{Disturbance, DisturbanceKind, Perturbations, SensorNoise};
-pub use trajectory::{Recorder, Sample, Trajectory, MAX_RECORDED_TERMS};
+pub use trajectory::{Recorder, Sample, StepTimes, Trajectory, MAX_RECORDED_TERMS};
 
 use crate::controller::Controller;
 use crate::plant::{CostSpec, Plant};
@@ -128,6 +128,11 @@ where
     let names = controller.penalty_terms();
     let names = &names[..names.len().min(MAX_RECORDED_TERMS)];
     let mut traj = Trajectory::with_capacity(samples, P::ANGLE_STATES, names);
+    // One step time per control period.
+    let periods = config
+        .steps_per_period::<C::Error>()
+        .map_or(1, |p| samples / p.max(1) + 1);
+    traj.step_times.reserve(periods);
     match simulate_into(
         plant, controller, x0, cost, u_target, config, extras, &mut traj,
     ) {
@@ -212,6 +217,7 @@ where
     let mut applied = SVector::<f64, M>::zeros();
     let mut asked = SVector::<f64, M>::zeros();
     let mut estimate = None;
+    let mut step_time = None;
     // The cost J is scored by: the given one, or the controller's as it changes.
     let mut scoring = (*cost, *u_target);
     for k in 0..=steps {
@@ -231,9 +237,10 @@ where
                     measured[i] += noise.std_dev[i] * unit.sample(rng);
                 }
             }
-            let raw = controller
-                .control(t, &measured)
-                .map_err(|source| SimError::Controller { t, source })?;
+            let started = std::time::Instant::now();
+            let raw = controller.control(t, &measured);
+            step_time = Some(started.elapsed().as_secs_f64());
+            let raw = raw.map_err(|source| SimError::Controller { t, source })?;
             command = raw.zip_zip_map(&u_min, &u_max, |v, lo, hi| v.max(lo).min(hi));
             // What the law asked for before the controller's own limits; and where
             // only the simulator's acted, the controller's output.
@@ -263,6 +270,7 @@ where
             penalty_terms: &terms[..term_count],
             asked,
             estimate,
+            step_time: step_time.take(),
         });
         if k == steps || recorder.finished() {
             break;

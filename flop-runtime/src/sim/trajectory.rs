@@ -37,6 +37,10 @@ pub struct Sample<'a, const N: usize, const M: usize> {
     /// The controller's estimate of the state, held from the last control period
     /// ([`crate::Controller::estimate`]; `None` for a controller given the state).
     pub estimate: Option<Estimate<N>>,
+    /// The wall-clock time of the controller's step taken at this sample, in seconds
+    /// (`None` where the controller was not called): the clock read around
+    /// [`crate::Controller::control`], its own cost (tens of nanoseconds) included.
+    pub step_time: Option<f64>,
 }
 
 /// Where a run's samples go: one call per integrator step (and one at the end).
@@ -91,6 +95,48 @@ pub struct Trajectory<const N: usize, const M: usize> {
     /// The controller's estimate at each time (its mean and standard deviations), for
     /// a controller that has one ([`crate::Controller::estimate`]); empty otherwise.
     pub estimate: Vec<Estimate<N>>,
+    /// The wall-clock time of each of the controller's steps, in seconds, in order
+    /// ([`Sample::step_time`]; [`Trajectory::step_time_summary`] gives its quantiles).
+    /// Not written to the CSV: it differs from run to run.
+    pub step_times: Vec<f64>,
+}
+
+/// The quantiles of a run's controller step times ([`Trajectory::step_time_summary`]),
+/// in seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepTimes {
+    /// How many steps were timed.
+    pub steps: usize,
+    /// The median.
+    pub median: f64,
+    /// The 99th percentile (nearest rank).
+    pub p99: f64,
+    /// The longest.
+    pub max: f64,
+}
+
+impl core::fmt::Display for StepTimes {
+    /// `median 0.21 µs, 99th percentile 0.48 µs, max 3.1 µs over 2,000 steps`.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let us = |s: f64| {
+            let v = s * 1e6;
+            if v < 10.0 {
+                format!("{v:.2} µs")
+            } else if v < 1000.0 {
+                format!("{v:.1} µs")
+            } else {
+                format!("{:.2} ms", v / 1e3)
+            }
+        };
+        write!(
+            f,
+            "median {}, 99th percentile {}, max {} over {} steps",
+            us(self.median),
+            us(self.p99),
+            us(self.max),
+            self.steps
+        )
+    }
 }
 
 impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
@@ -107,6 +153,7 @@ impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
             penalty_terms: Vec::new(),
             asked: Vec::new(),
             estimate: Vec::new(),
+            step_times: Vec::new(),
         }
     }
 }
@@ -123,6 +170,9 @@ impl<const N: usize, const M: usize> Recorder<N, M> for Trajectory<N, M> {
         self.asked.push(sample.asked);
         if let Some(estimate) = sample.estimate {
             self.estimate.push(estimate);
+        }
+        if let Some(time) = sample.step_time {
+            self.step_times.push(time);
         }
     }
 }
@@ -147,7 +197,27 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
             penalty_terms: Vec::with_capacity(samples.saturating_mul(penalty_term_names.len())),
             asked: Vec::with_capacity(samples),
             estimate: Vec::new(),
+            step_times: Vec::new(),
         }
+    }
+
+    /// The median, 99th percentile and longest of the controller's step times
+    /// ([`Trajectory::step_times`]), or `None` for a run that timed none.
+    pub fn step_time_summary(&self) -> Option<StepTimes> {
+        let mut times = self.step_times.clone();
+        times.retain(|t| t.is_finite());
+        if times.is_empty() {
+            return None;
+        }
+        times.sort_by(f64::total_cmp);
+        let rank =
+            |q: f64| times[((q * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1];
+        Some(StepTimes {
+            steps: times.len(),
+            median: rank(0.5),
+            p99: rank(0.99),
+            max: times[times.len() - 1],
+        })
     }
 
     /// Whether a limit cut the law's input at some time (`asked` ≠ `command`).
