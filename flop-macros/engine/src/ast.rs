@@ -541,7 +541,7 @@ pub fn check_item_names(invocation: &Invocation) -> NameClashes {
     // shared block's name is checked against them all at the end, at its own token.
     let mut taken: Vec<(String, String)> = Vec::new();
     for (index, plant) in invocation.plants.iter().enumerate() {
-        let generated = crate::emit::generated_items(&plant.name);
+        let generated = crate::names::generated_items(&plant.name);
         let clash = generated.iter().find_map(|(name, what)| {
             taken
                 .iter()
@@ -582,7 +582,7 @@ pub fn check_item_names(invocation: &Invocation) -> NameClashes {
                 shared.name.span(),
                 format!(
                     "the `shared` block becomes a module `{name}`, and `{name}` is already {holder}; name the block otherwise, as in `shared {}_shared {{ .. }}`",
-                    crate::emit::snake_case(&name)
+                    crate::names::snake_case(&name)
                 ),
             ));
             clashes.drop_shared = true;

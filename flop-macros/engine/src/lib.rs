@@ -38,6 +38,7 @@ pub mod errors;
 pub mod graph;
 pub mod ir;
 pub mod lower;
+pub mod names;
 pub mod ops;
 pub mod plan;
 pub mod reciprocal;
