@@ -4,9 +4,13 @@
 //! A user depends on this crate alone: it re-exports the macro and the `nalgebra`
 //! types the generated code uses.
 //!
-//! Features: `std` (default) adds the simulator, the Riccati solver and LQR design
-//! (faer), the choice of G (argmin) and seeded noise (rand). Without it the crate is
-//! `#![no_std]`, needs no allocator, and takes its maths from `libm`:
+//! Features (all on by default): `std`; `lqr`, LQR design, the CARE, the LQR-matched G,
+//! controllability and the local loop's poles (faer); `tuning`, the choice of G and the
+//! NMPC baseline (argmin); `sim`, the simulator and the emulated sensors with their
+//! seeded noise (rand). A crate that only runs controllers (and the EKF) takes
+//! `flop-runtime = { default-features = false, features = ["std"] }` and compiles none
+//! of faer, argmin and rand. Without `std` the crate is `#![no_std]`, needs no
+//! allocator, and takes its maths from `libm`:
 //! `flop-runtime = { default-features = false, features = ["libm"] }`
 //! (`docs/embedding.md`).
 
@@ -26,20 +30,20 @@ compile_error!(
 // this crate too (its doctests and unit tests).
 extern crate self as flop_runtime;
 
-#[cfg(feature = "std")]
+#[cfg(all(feature = "sim", feature = "tuning"))]
 #[doc = include_str!("../../docs/dsl.md")]
 pub mod dsl {}
 
-#[cfg(feature = "std")]
+#[cfg(all(feature = "sim", feature = "tuning"))]
 #[doc = include_str!("../../docs/running.md")]
 pub mod running {}
 
-#[cfg(feature = "std")]
+#[cfg(all(feature = "sim", feature = "tuning"))]
 #[doc = include_str!("../../docs/tuning.md")]
 pub mod tuning_guide {}
 
 pub mod angles;
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 pub mod controllability;
 pub mod controller;
 pub mod equilibrium;
@@ -48,26 +52,26 @@ pub mod estimator;
 pub mod input_solve;
 pub mod integral;
 pub mod linalg;
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 pub mod local_loop;
 pub mod lqr;
 pub mod math;
-#[cfg(feature = "std")]
+#[cfg(feature = "tuning")]
 pub mod nmpc;
 pub mod outputs;
 pub mod paths;
 pub mod phases;
 pub mod plant;
 pub mod reference;
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 pub mod riccati;
-#[cfg(feature = "std")]
+#[cfg(feature = "sim")]
 pub mod sensors;
-#[cfg(feature = "std")]
+#[cfg(feature = "sim")]
 pub mod sim;
 pub mod supervised;
 pub mod task_space;
-#[cfg(feature = "std")]
+#[cfg(feature = "tuning")]
 pub mod tuning;
 pub mod validate;
 
@@ -81,18 +85,18 @@ pub use estimator::{
 pub use flop_macros::plant;
 pub use integral::Integral;
 pub use lqr::LinearFeedback;
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 pub use lqr::{lqr_design, Lqr, LqrDesign};
 pub use nalgebra;
 pub use nalgebra::{SMatrix, SVector};
-#[cfg(feature = "std")]
+#[cfg(feature = "tuning")]
 pub use nmpc::{Nmpc, NmpcError, NmpcReport, NmpcSettings};
 pub use outputs::{solve_output, Outputs};
 pub use paths::{BezierChain, MinimumJerk, Path, StatePath};
 pub use phases::{Phase, PhaseError, Schedule, Switch};
 pub use plant::{CostSpec, FusedEval, Pivots, Plant, PlantParams, Shift};
 pub use reference::{CubicBezier, Reference, Tracking, Waypoints};
-#[cfg(feature = "std")]
+#[cfg(feature = "sim")]
 pub use sim::{
     simulate, simulate_into, simulate_with, CostSource, Disturbance, DisturbanceKind, Integrator,
     Perturbations, Recorder, Sample, SensorNoise, SimConfig, SimError, SimFailure, StepTimes,

@@ -9,12 +9,12 @@ use crate::error::FlopError;
 use crate::linalg;
 #[allow(unused_imports)]
 use crate::math::Real as _;
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 use crate::plant::CostSpec;
 use crate::plant::Plant;
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 use crate::riccati;
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 use crate::validate::check_cost;
 
 /// A plant linearised at its target: ẋ ≈ A (x − x_T) + B (u − u_T).
@@ -51,7 +51,7 @@ pub fn linearise<P: Plant<N, M>, const N: usize, const M: usize>(
 
 /// An LQR gain for ẋ = A x + B u with cost ∫ xᵀQx + uᵀRu dt, and the Riccati solution
 /// it comes from.
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lqr<const N: usize, const M: usize> {
     /// K = R⁻¹BᵀP: u = −K x.
@@ -81,7 +81,7 @@ pub struct Lqr<const N: usize, const M: usize> {
 /// assert!((design.k[(0, 0)] - 1.0).abs() < 1e-12);
 /// assert!((design.k[(0, 1)] - 3f64.sqrt()).abs() < 1e-12);
 /// ```
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 pub fn lqr<const N: usize, const M: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,
@@ -99,7 +99,7 @@ pub fn lqr<const N: usize, const M: usize>(
 
 /// The stabilising solution P of the CARE AᵀP + PA − PBR⁻¹BᵀP + Q = 0 on nalgebra's
 /// fixed-size matrices: [`lqr`]'s P.
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 pub fn care<const N: usize, const M: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,
@@ -110,7 +110,7 @@ pub fn care<const N: usize, const M: usize>(
 }
 
 /// An LQR design at the target of a plant: the controller, and the Riccati solution P.
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LqrDesign<const N: usize, const M: usize> {
     /// u = u_T − K (x − x_T).
@@ -124,7 +124,7 @@ pub struct LqrDesign<const N: usize, const M: usize> {
 }
 
 /// LQR for a generated plant: linearised at `cost.target`, weighted by Q and R.
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 pub fn lqr_design<P: Plant<N, M>, const N: usize, const M: usize>(
     plant: &P,
     cost: &CostSpec<N, M>,
@@ -230,7 +230,7 @@ impl<const N: usize, const M: usize> Controller<N, M> for LinearFeedback<N, M> {
 impl<P: Plant<N, M>, const N: usize, const M: usize> FlopController<P, N, M> {
     /// A controller whose G = −(Q P⁻¹ + Aᵀ) makes it exactly LQR on the linearisation at
     /// the target (P the Riccati solution), while g(x) still acts away from it.
-    #[cfg(feature = "std")]
+    #[cfg(feature = "lqr")]
     pub fn lqr_matched(plant: P, cost: CostSpec<N, M>) -> Result<Self, FlopError> {
         let design = lqr_design(&plant, &cost)?;
         let g = lqr_matched_g(&design.linearisation.a, &cost.q, &design.p)?;
