@@ -76,7 +76,8 @@ pub fn step<P: Plant<N, M>, const N: usize, const M: usize>(
 /// (T the control period) and its input, saturated, is held in between. J uses `cost`
 /// with `u_target` as the input reference, so that every controller of a comparison is
 /// scored against the same cost, or, with [`SimConfig::cost_source`] set to
-/// [`CostSource::Controller`], the cost the controller steers by as it changes. On failure, the samples up to it come with the error.
+/// [`CostSource::Controller`], the cost the controller steers by as it changes. On
+/// failure, the samples up to it come with the error.
 pub fn simulate<P, C, const N: usize, const M: usize>(
     plant: &P,
     controller: &mut C,
