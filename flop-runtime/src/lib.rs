@@ -98,9 +98,9 @@ pub use plant::{CostSpec, FusedEval, Pivots, Plant, PlantParams, Shift};
 pub use reference::{CubicBezier, Reference, Tracking, Waypoints};
 #[cfg(feature = "sim")]
 pub use sim::{
-    simulate, simulate_into, simulate_with, CostSource, Disturbance, DisturbanceKind, Integrator,
-    Perturbations, Recorder, Sample, SensorNoise, SimConfig, SimError, SimFailure, StepTimes,
-    Trajectory, MAX_RECORDED_TERMS,
+    simulate, simulate_into, simulate_with, CostSource, Disturbance, DisturbanceKind,
+    InputSmoothness, Integrator, Perturbations, Recorder, Sample, SensorNoise, SimConfig, SimError,
+    SimFailure, StepTimes, Trajectory, MAX_RECORDED_TERMS,
 };
 pub use supervised::Supervised;
 pub use task_space::{OutputPath, OutputWaypoints};

@@ -39,6 +39,7 @@ pub mod report;
 pub mod runs;
 pub mod scenario;
 pub mod shard;
+pub mod smoothness;
 pub mod study;
 pub mod tune;
 pub mod verbs;
@@ -70,4 +71,32 @@ macro_rules! plant_info {
             source: $source,
         }
     }};
+}
+
+/// A campaign's metrics: the study's own, then the five smoothness metrics
+/// ([`smoothness::METRICS`]) whose values [`smoothness::appended`] adds to a run's.
+///
+/// ```
+/// use flop_studies::{Metric, Worse};
+/// const METRICS: [Metric; 6] = flop_studies::with_smoothness![Metric {
+///     key: "miss_m",
+///     label: "miss",
+///     unit: "m",
+///     decimals: 2,
+///     worse: Worse::Higher,
+/// }];
+/// assert_eq!(METRICS[1].key, "sign_changes_hz");
+/// ```
+#[macro_export]
+macro_rules! with_smoothness {
+    ($($metric:expr),* $(,)?) => {
+        [
+            $($metric,)*
+            $crate::smoothness::METRICS[0],
+            $crate::smoothness::METRICS[1],
+            $crate::smoothness::METRICS[2],
+            $crate::smoothness::METRICS[3],
+            $crate::smoothness::METRICS[4],
+        ]
+    };
 }

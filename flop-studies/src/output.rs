@@ -232,7 +232,8 @@ impl Output {
     /// Stages `traj` of plant `P` as the CSV file `name`, with the plant's state and
     /// input names as the header (and the phase and named penalty terms, when the
     /// trajectory has them), and says the controller's step times (median, 99th
-    /// percentile, longest) when the run timed them.
+    /// percentile, longest) when the run timed them, and how smooth each input's
+    /// command was ([`flop_runtime::InputSmoothness`]).
     pub fn trajectory<P: Plant<N, M>, const N: usize, const M: usize>(
         &mut self,
         name: &str,
@@ -242,6 +243,13 @@ impl Output {
         // differs from run to run, so it is said, not written to the file.
         if let Some(times) = traj.step_time_summary() {
             crate::say!("{name}: controller step {times}");
+        }
+        // What an actuator would have had to follow, per input: every study says it,
+        // so that a smooth summary figure cannot hide a chattering command.
+        if traj.t.len() > 1 {
+            for (input, s) in P::INPUT_NAMES.iter().zip(traj.input_smoothness()) {
+                crate::say!("{name}: {input}: {s}");
+            }
         }
         self.set
             .add_trajectory::<P, N, M>(self.dir.join(name), traj)

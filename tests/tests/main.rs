@@ -40,6 +40,7 @@ mod running;
 mod saturation;
 mod sensors;
 mod simulator;
+mod smoothness;
 mod snapshots;
 mod structured_solve;
 mod swingup;

@@ -142,7 +142,9 @@ const LIMITS: [Limit; 7] = [
     Limit::within("truth", 0.5, 1.5, "the true orifices' factors"),
 ];
 
-const METRICS: [Metric; 3] = [
+// The study's own figures, then how smooth the pump's command was (the same five for
+// every study, `flop_studies::smoothness`).
+const METRICS: [Metric; 8] = flop_studies::with_smoothness![
     Metric {
         key: "settling_s",
         label: "settled for good",
@@ -427,7 +429,10 @@ impl Study for TanksStudy {
         Ok(Outcome {
             success,
             verdict,
-            values: vec![settle, Some(overshoot), Some(peak)],
+            values: flop_studies::smoothness::appended(
+                vec![settle, Some(overshoot), Some(peak)],
+                &traj,
+            ),
         })
     }
 

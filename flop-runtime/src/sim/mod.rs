@@ -11,6 +11,7 @@
 
 mod config;
 mod perturbations;
+pub mod smoothness;
 mod trajectory;
 
 use rand::SeedableRng;
@@ -21,6 +22,7 @@ use nalgebra::SVector;
 
 pub use config::{CostSource, Integrator, SimConfig, SimError, SimFailure, DEFAULT_MAX_SAMPLES};
 pub use perturbations::{Disturbance, DisturbanceKind, Perturbations, SensorNoise};
+pub use smoothness::InputSmoothness;
 pub use trajectory::{Recorder, Sample, StepTimes, Trajectory, MAX_RECORDED_TERMS};
 
 use crate::controller::Controller;
@@ -174,6 +176,17 @@ fn actuator_limits<E, const M: usize>(
     }
 }
 
+/// The box a command is held within: the controller's limits within the simulator's.
+fn held_box<const M: usize>(
+    controller: Option<crate::controller::InputBox<M>>,
+    (lo, hi): crate::controller::InputBox<M>,
+) -> crate::controller::InputBox<M> {
+    match controller {
+        None => (lo, hi),
+        Some((l, h)) => (l.sup(&lo), h.inf(&hi)),
+    }
+}
+
 /// The closed loop of [`simulate_with`], each sample handed to `recorder` as it is
 /// made (a [`Trajectory`], or a closure that streams or decimates): nothing is
 /// allocated per step, and the run's length is bounded only by 2⁵³ steps. A recorder
@@ -219,6 +232,7 @@ where
     let mut asked = SVector::<f64, M>::zeros();
     let mut estimate = None;
     let mut step_time = None;
+    let mut held = held_box(controller.input_limits(), (u_min, u_max));
     // The cost J is scored by: the given one, or the controller's as it changes.
     let mut scoring = (*cost, *u_target);
     for k in 0..=steps {
@@ -247,6 +261,7 @@ where
             // only the simulator's acted, the controller's output.
             asked = controller.last_clip().unwrap_or(raw);
             estimate = controller.estimate();
+            held = held_box(controller.input_limits(), (u_min, u_max));
             if config.cost_source == CostSource::Controller {
                 if let Some(current) = controller.current_cost() {
                     scoring = current;
@@ -272,6 +287,7 @@ where
             asked,
             estimate,
             step_time: step_time.take(),
+            limits: held,
         });
         if k == steps || recorder.finished() {
             break;

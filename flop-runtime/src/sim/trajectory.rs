@@ -5,7 +5,8 @@ use std::io::Write;
 
 use nalgebra::SVector;
 
-use crate::controller::Estimate;
+use super::smoothness::{self, InputSmoothness};
+use crate::controller::{Estimate, InputBox};
 
 /// The most penalty terms the simulator records per sample (the first ones in the
 /// controller's [`crate::Controller::penalty_terms`] order).
@@ -41,6 +42,10 @@ pub struct Sample<'a, const N: usize, const M: usize> {
     /// (`None` where the controller was not called): the clock read around
     /// [`crate::Controller::control`], its own cost (tens of nanoseconds) included.
     pub step_time: Option<f64>,
+    /// The box `command` is held within (lower, upper): the controller's own limits
+    /// ([`crate::Controller::input_limits`]) within the simulator's, or the simulator's
+    /// alone; ±∞ where an input has no limit.
+    pub limits: InputBox<M>,
 }
 
 /// Where a run's samples go: one call per integrator step (and one at the end).
@@ -99,6 +104,12 @@ pub struct Trajectory<const N: usize, const M: usize> {
     /// ([`Sample::step_time`]; [`Trajectory::step_time_summary`] gives its quantiles).
     /// Not written to the CSV: it differs from run to run.
     pub step_times: Vec<f64>,
+    /// Whether each input's command sat at a limit of [`Sample::limits`], per sample
+    /// (for [`Trajectory::input_smoothness`]).
+    pub at_limit: Vec<[bool; M]>,
+    /// The widest box the commands were held within over the run (the union of the
+    /// samples' [`Sample::limits`]); `None` before the first sample.
+    pub limits: Option<InputBox<M>>,
 }
 
 /// The quantiles of a run's controller step times ([`Trajectory::step_time_summary`]),
@@ -154,6 +165,8 @@ impl<const N: usize, const M: usize> Default for Trajectory<N, M> {
             asked: Vec::new(),
             estimate: Vec::new(),
             step_times: Vec::new(),
+            at_limit: Vec::new(),
+            limits: None,
         }
     }
 }
@@ -174,6 +187,14 @@ impl<const N: usize, const M: usize> Recorder<N, M> for Trajectory<N, M> {
         if let Some(time) = sample.step_time {
             self.step_times.push(time);
         }
+        self.at_limit.push(core::array::from_fn(|j| {
+            smoothness::at_limit(sample.command[j], &sample.limits, j)
+        }));
+        let (lo, hi) = sample.limits;
+        self.limits = Some(match self.limits {
+            None => (lo, hi),
+            Some((l, h)) => (l.inf(&lo), h.sup(&hi)),
+        });
     }
 }
 
@@ -198,7 +219,33 @@ impl<const N: usize, const M: usize> Trajectory<N, M> {
             asked: Vec::with_capacity(samples),
             estimate: Vec::new(),
             step_times: Vec::new(),
+            at_limit: Vec::with_capacity(samples),
+            limits: None,
         }
+    }
+
+    /// How smooth each input's command was over the run: sign changes and reversals
+    /// per second, the share of time at a limit, the largest jump from one control
+    /// period to the next and the total variation ([`InputSmoothness`]).
+    pub fn input_smoothness(&self) -> [InputSmoothness; M] {
+        core::array::from_fn(|j| {
+            let commands: Vec<f64> = self.command.iter().map(|c| c[j]).collect();
+            let at_limit: Vec<bool> = self.at_limit.iter().map(|a| a[j]).collect();
+            let range = self
+                .limits
+                .map(|(lo, hi)| hi[j] - lo[j])
+                .filter(|r| r.is_finite());
+            smoothness::input_smoothness(&self.t, &commands, &at_limit, range)
+        })
+    }
+
+    /// How many times input `j`'s command changed by more than `size` from one control
+    /// period to the next.
+    pub fn jumps_over(&self, j: usize, size: f64) -> usize {
+        self.command
+            .windows(2)
+            .filter(|w| (w[1][j] - w[0][j]).abs() > size)
+            .count()
     }
 
     /// The median, 99th percentile and longest of the controller's step times

@@ -199,7 +199,7 @@ const LIMITS: [Limit; 17] = [
     Limit::within("params", -1e12, 1e12, "the plant's parameters"),
 ];
 
-const METRICS: [Metric; 4] = [
+const METRICS: [Metric; 9] = flop_studies::with_smoothness![
     Metric {
         key: "time_to_upright_s",
         label: "time to upright",
@@ -521,18 +521,21 @@ impl Study for CartPoleStudy {
     }
 
     fn outcome(&self, s: &CartPoleScenario) -> Result<Outcome, StudyError> {
-        let (_, f) = run_of(s, s.controller.law())
+        let (traj, f) = run_of(s, s.controller.law())
             .figures()
             .map_err(StudyError::run)?;
         Ok(Outcome {
             success: f.up_at_end,
             verdict: if f.up_at_end { "up" } else { "not up" },
-            values: vec![
-                f.time_to_upright,
-                Some(f.max_travel),
-                Some(f.max_accel_g),
-                Some(f.cost),
-            ],
+            values: flop_studies::smoothness::appended(
+                vec![
+                    f.time_to_upright,
+                    Some(f.max_travel),
+                    Some(f.max_accel_g),
+                    Some(f.cost),
+                ],
+                &traj,
+            ),
         })
     }
 

@@ -158,7 +158,7 @@ const LIMITS: [Limit; 19] = [
     ),
 ];
 
-const METRICS: [Metric; 2] = [
+const METRICS: [Metric; 7] = flop_studies::with_smoothness![
     Metric {
         key: "arrival_s",
         label: "arrival",
@@ -525,7 +525,10 @@ impl Study for CatamaranStudy {
         Ok(Outcome {
             success: verdict == "arrived",
             verdict,
-            values: vec![flight.arrival, clearance.is_finite().then_some(clearance)],
+            values: flop_studies::smoothness::appended(
+                vec![flight.arrival, clearance.is_finite().then_some(clearance)],
+                &flight.trajectory,
+            ),
         })
     }
 

@@ -144,7 +144,7 @@ const LIMITS: [Limit; 11] = [
     Limit::within("baseline", 0.0, 1e6, "the PD gains"),
 ];
 
-const WAYPOINT_METRICS: [Metric; 5] = [
+const WAYPOINT_METRICS: [Metric; 10] = flop_studies::with_smoothness![
     Metric {
         key: "worst_pass_mm",
         label: "worst closest approach",
@@ -182,7 +182,7 @@ const WAYPOINT_METRICS: [Metric; 5] = [
     },
 ];
 
-const PATH_METRICS: [Metric; 5] = [
+const PATH_METRICS: [Metric; 10] = flop_studies::with_smoothness![
     Metric {
         key: "rms_error_mm",
         label: "RMS error",
@@ -507,6 +507,7 @@ impl Study for MicroRobotStudy {
         let run = fly(&s.mission, s.steering(s.pilot))?;
         let (pitch, yaw) = run.attitude_errors();
         let angles = [Some(pitch.to_degrees().abs()), Some(yaw.to_degrees().abs())];
+        let smoothness = flop_studies::smoothness::values(run.trajectory());
         Ok(match &run {
             Run::Waypoints(w) => {
                 let worst = w.misses.iter().copied().fold(0.0, f64::max);
@@ -521,6 +522,7 @@ impl Study for MicroRobotStudy {
                     values: [
                         [Some(worst), Some(w.final_miss), w.arrival].as_slice(),
                         &angles,
+                        &smoothness,
                     ]
                     .concat(),
                 }
@@ -533,6 +535,7 @@ impl Study for MicroRobotStudy {
                     values: [
                         [Some(p.rms_error), Some(p.max_error), Some(p.final_error)].as_slice(),
                         &angles,
+                        &smoothness,
                     ]
                     .concat(),
                 }

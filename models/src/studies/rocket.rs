@@ -33,6 +33,7 @@ use crate::rocket::mission::{fly as fly_mission, Mission, PHASES};
 use crate::rocket::{rigid_body, Rocket, M, N};
 use crate::rocket::{world_velocity, S};
 use crate::say;
+use flop_runtime::Trajectory;
 
 /// The rocket's study.
 #[derive(Clone, Copy, Debug, Default)]
@@ -129,7 +130,7 @@ const LIMITS_OF_SETTINGS: [Limit; 14] = [
     Limit::within("mission.uncertainty", 0.5, 1.5, "factors on the model"),
 ];
 
-const METRICS: [Metric; 6] = [
+const METRICS: [Metric; 11] = flop_studies::with_smoothness![
     Metric {
         key: "miss_m",
         label: "miss from the pad",
@@ -233,8 +234,10 @@ fn verdict(t: &Touchdown, limits: &TouchdownLimits) -> &'static str {
     }
 }
 
-fn figures(t: Option<&Touchdown>) -> Vec<Option<f64>> {
-    match t {
+/// A run's figures: the touchdown's (none without one), then how smooth the commands
+/// were over `trajectory`, the whole run.
+fn figures(t: Option<&Touchdown>, trajectory: &Trajectory<N, M>) -> Vec<Option<f64>> {
+    let own = match t {
         None => vec![None; 6],
         Some(t) => vec![
             Some(t.miss),
@@ -244,7 +247,8 @@ fn figures(t: Option<&Touchdown>) -> Vec<Option<f64>> {
             Some(t.rate.to_degrees()),
             Some(t.fuel_used),
         ],
-    }
+    };
+    flop_studies::smoothness::appended(own, trajectory)
 }
 
 /// A plot of one series over the run.
@@ -556,14 +560,24 @@ impl Study for RocketStudy {
     }
 
     fn outcome(&self, s: &RocketScenario) -> Result<Outcome, StudyError> {
-        let touchdown = match s {
+        let (touchdown, values) = match s {
             RocketScenario::LandingBurn {
                 pilot,
                 landing,
                 baseline,
-            } => fly_landing(landing, &pilot_of(*pilot, baseline))?,
+            } => {
+                let touchdown = fly_landing(landing, &pilot_of(*pilot, baseline))?;
+                let values = match &touchdown {
+                    Some(t) => figures(Some(t), &t.trajectory),
+                    None => vec![None; METRICS.len()],
+                };
+                (touchdown, values)
+            }
             RocketScenario::Descent { mission } => {
-                fly_mission(mission).map_err(StudyError::run)?.touchdown
+                // The descent keeps its whole run beside the touchdown's figures.
+                let result = fly_mission(mission).map_err(StudyError::run)?;
+                let values = figures(result.touchdown.as_ref(), &result.trajectory);
+                (result.touchdown, values)
             }
         };
         let verdict = touchdown
@@ -572,7 +586,7 @@ impl Study for RocketStudy {
         Ok(Outcome {
             success: verdict == "landed",
             verdict,
-            values: figures(touchdown.as_ref()),
+            values,
         })
     }
 

@@ -102,7 +102,7 @@ const LIMITS: [Limit; 14] = [
     Limit::within("params", -1e12, 1e12, "the plant's parameters"),
 ];
 
-const METRICS: [Metric; 3] = [
+const METRICS: [Metric; 8] = flop_studies::with_smoothness![
     Metric {
         key: "J",
         label: "J(T)",
@@ -375,7 +375,7 @@ impl Study for ScalarStudy {
             } else {
                 "not settled"
             },
-            values: vec![Some(j), settle, Some(peak)],
+            values: flop_studies::smoothness::appended(vec![Some(j), settle, Some(peak)], &traj),
         })
     }
 

@@ -255,7 +255,7 @@ const LIMITS: [Limit; 7] = [
 ];
 
 /// The cornering runs' and their campaign's figures.
-const CORNER_METRICS: [Metric; 4] = [
+const CORNER_METRICS: [Metric; 9] = flop_studies::with_smoothness![
     Metric {
         key: "speed_mps",
         label: "settled speed",
@@ -287,7 +287,7 @@ const CORNER_METRICS: [Metric; 4] = [
 ];
 
 /// The obstacle campaigns' figures.
-const OBSTACLE_METRICS: [Metric; 4] = [
+const OBSTACLE_METRICS: [Metric; 9] = flop_studies::with_smoothness![
     Metric {
         key: "clearance_m",
         label: "least distance between the cars",

@@ -308,12 +308,15 @@ pub(super) fn outcome(s: &CarScenario) -> Result<Outcome, StudyError> {
             Ok(Outcome {
                 success: holds,
                 verdict: if holds { "holds" } else { "loses the turn" },
-                values: vec![
-                    Some(end.speed),
-                    Some(100.0 * (end.radius / radius - 1.0).abs()).filter(|v| v.is_finite()),
-                    Some(end.lateral_g),
-                    Some(radius),
-                ],
+                values: flop_studies::smoothness::appended(
+                    vec![
+                        Some(end.speed),
+                        Some(100.0 * (end.radius / radius - 1.0).abs()).filter(|v| v.is_finite()),
+                        Some(end.lateral_g),
+                        Some(radius),
+                    ],
+                    &traj,
+                ),
             })
         }
         CarScenario::Obstacle { .. } => {
@@ -327,12 +330,15 @@ pub(super) fn outcome(s: &CarScenario) -> Result<Outcome, StudyError> {
             Ok(Outcome {
                 success: passage.success(),
                 verdict,
-                values: vec![
-                    Some(passage.min_distance),
-                    Some(passage.time_out_of_lane),
-                    Some(passage.peak_lateral_g),
-                    Some(passage.min_speed),
-                ],
+                values: flop_studies::smoothness::appended(
+                    vec![
+                        Some(passage.min_distance),
+                        Some(passage.time_out_of_lane),
+                        Some(passage.peak_lateral_g),
+                        Some(passage.min_speed),
+                    ],
+                    &passage.trajectory,
+                ),
             })
         }
         _ => Err(StudyError::Refused {
