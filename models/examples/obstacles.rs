@@ -1,7 +1,7 @@
 //! The obstacle scenarios of thesis §3.5-3.6 (`models::car::obstacles`), each run with
 //! perfect state and again through the car's sensors and estimator (seed 0): prints one
 //! row of figures per run (a markdown table); the corner's clearance against where the
-//! car is parked (perfect sight); then a seeded campaign of 200 runs per
+//! car is parked (perfect sight); then seeded campaigns (seeds 0 and 1) of 200 runs per
 //! scenario through the sensors and estimator, and again with perfect sight (about
 //! 5 min on 2 cores).
 //!
@@ -197,30 +197,32 @@ fn main() {
         }
     }
     // The campaigns: 200 runs per scenario through the sensors and the estimator, and
-    // the same runs with perfect sight.
+    // the same runs with perfect sight, on the tuning set's seed 0 and the held-out 1.
     let runs = 200;
-    let header = "\n| scenario | sight | runs | no contact | of those, back in lane | never out of lane | refused | smallest clearance | median clearance |\n|---|---|---|---|---|---|---|---|---|";
+    let header = "\n| scenario | seed | sight | runs | no contact | of those, back in lane | never out of lane | refused | smallest clearance | median clearance |\n|---|---|---|---|---|---|---|---|---|---|";
     if writeln!(out, "{header}").is_err() {
         return;
     }
-    for (name, _) in scenarios() {
-        for (sight, label) in [(Sight::Sensors, "sensors"), (Sight::Perfect, "perfect")] {
-            let Some(c) = campaign(name, runs, 0, sight) else {
-                continue;
-            };
-            let line = format!(
-                "| {name} | {label} | {} | {} ({:.1} %) | {} | {} | {} | {:.2} m | {:.2} m |",
-                c.runs,
-                c.no_contact,
-                100.0 * c.success_rate(),
-                c.rejoined,
-                c.in_lane,
-                c.errors,
-                c.min_clearance,
-                c.median_clearance
-            );
-            if writeln!(out, "{line}").is_err() {
-                return;
+    for seed in [0, 1] {
+        for (name, _) in scenarios() {
+            for (sight, label) in [(Sight::Sensors, "sensors"), (Sight::Perfect, "perfect")] {
+                let Some(c) = campaign(name, runs, seed, sight) else {
+                    continue;
+                };
+                let line = format!(
+                    "| {name} | {seed} | {label} | {} | {} ({:.1} %) | {} | {} | {} | {:.2} m | {:.2} m |",
+                    c.runs,
+                    c.no_contact,
+                    100.0 * c.success_rate(),
+                    c.rejoined,
+                    c.in_lane,
+                    c.errors,
+                    c.min_clearance,
+                    c.median_clearance
+                );
+                if writeln!(out, "{line}").is_err() {
+                    return;
+                }
             }
         }
     }

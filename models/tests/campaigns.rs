@@ -102,9 +102,10 @@ fn the_catamaran_reaches_its_target_in_a_held_out_campaign() {
 }
 
 /// The car's obstacles through its sensors and estimator, on seed 1: the parked car
-/// 193 of 200 without contact (93.0-98.3 %), the oncoming car 193 (93.0-98.3 %), the
-/// car from behind 199 (97.2-99.9 %), the red-light runner 200 (98.1-100 %). The lower
-/// bounds above 88, 88, 93 and 95 %.
+/// 197 of 200 without contact (95.7-99.5 %), the oncoming car 194 (93.6-98.6 %), the
+/// car from behind 197 (95.7-99.5 %), the red-light runner 200 (98.1-100 %), at the
+/// cruise weight of 1e2 (at 1e5: 193, 193, 199 and 200). The lower bounds above 88,
+/// 88, 93 and 95 %.
 #[test]
 fn the_car_keeps_clear_of_the_obstacles_in_held_out_campaigns() {
     for (name, floor) in [

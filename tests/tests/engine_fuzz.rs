@@ -460,7 +460,7 @@ fn derivatives_match_num_dual(
 }
 
 /// Runs `strategy` until `target` cases have reached the engine (FLOP_FUZZ_CASES
-/// overrides it: `.ci/run` runs 120,000 of each after the test suite's quick tier of
+/// overrides it: `.ci/run` runs 60,000 of each after the test suite's quick tier of
 /// 25,000 and 5,000), and asserts they all passed.
 fn run<S: Strategy>(
     target: usize,

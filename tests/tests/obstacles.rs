@@ -4,9 +4,11 @@
 //! on red. The figures asserted were measured with
 //! `cargo run --release -p models --example obstacles`.
 
+use flop_runtime::local_loop::{local_loop, SAMPLED_LIMIT};
+use models::car::bike::{straight, CONTROL_PERIOD, M};
 use models::car::obstacles::{
-    corner_obstacle, crossing, frontal, pose, rear_end, run, run_estimated, ObstacleOutcome,
-    ObstacleScenario, Road, RunError,
+    controller, corner_obstacle, crossing, frontal, plant, pose, rear_end, run, run_estimated,
+    scenarios, ObstacleOutcome, ObstacleScenario, Road, RunError, TUNING,
 };
 use models::car::traffic::{Motion, Pose, RADAR, UP};
 
@@ -30,7 +32,8 @@ fn the_car_steers_round_a_parked_car_on_the_corner_and_rejoins_its_lane() {
         outcome.peak_lateral_g,
         outcome.min_speed
     );
-    // Measured: 1.47 m, out of lane 4.72 s, back 5.53 s after leaving, 0.77 g, 14.46 m/s.
+    // Measured: 1.84 m, out of lane 3.94 s, back 3.94 s after leaving, 0.70 g, 13.81 m/s
+    // (at the cruise weight of 1e5: 1.47 m, 4.72 s, 5.53 s, 0.77 g, 14.46 m/s).
     passes_and_rejoins(&corner_obstacle(), &outcome, 1.3, 6.0);
     assert!(outcome.time_out_of_lane < 5.2);
     assert!(outcome.peak_lateral_g < 0.85);
@@ -62,7 +65,8 @@ fn passes_and_rejoins(
 }
 
 /// (b): the oncoming car is in view from the start, 120 m away, closing at 30 m/s.
-/// Measured: 1.39 m, out of lane 4.11 s, 0.42 g, no braking (14.99 m/s).
+/// Measured: 1.45 m, out of lane 4.18 s, 0.36 g, braking to 12.89 m/s (at the cruise
+/// weight of 1e5: 1.39 m, 4.11 s, 0.42 g, no braking).
 #[test]
 fn the_car_goes_round_an_oncoming_car_in_its_lane_and_returns() {
     let scenario = frontal();
@@ -73,7 +77,8 @@ fn the_car_goes_round_an_oncoming_car_in_its_lane_and_returns() {
 }
 
 /// (c): the car from behind, at 25 m/s, is seen by the rear radar; ours steps aside.
-/// Measured: 2.59 m, out of lane 3.87 s, 0.74 g.
+/// Measured: 2.37 m, out of lane 4.15 s, 0.69 g (at the cruise weight of 1e5: 2.59 m,
+/// 3.87 s, 0.74 g).
 #[test]
 fn the_car_steps_aside_for_a_faster_car_from_behind_and_returns() {
     let scenario = rear_end();
@@ -89,8 +94,8 @@ fn the_car_steps_aside_for_a_faster_car_from_behind_and_returns() {
 /// (d): the car yields to the red-light runner (`docs/theory.md` §20): it brakes so
 /// that its front reaches the runner's path only once the runner has left our lane, and
 /// never leaves its lane. Measured: 2.05 m, seen at 2.76 s, down to 12.81 m/s, 0.02 g,
-/// back at 15 m/s by the end. Without the yield (its weight 0) the bump alone steers
-/// round the runner (3.43 m) and off the road, not back after 20 s.
+/// back at 15 m/s by the end. Without the yield (its weight 0) the bump alone brakes and
+/// lets this runner by (2.77 m).
 #[test]
 fn the_car_yields_to_a_red_light_runner_and_keeps_its_lane() {
     let scenario = crossing();
@@ -118,15 +123,15 @@ fn the_car_yields_to_a_red_light_runner_and_keeps_its_lane() {
     assert!((end[3].hypot(end[4]) - 15.0).abs() < 0.2);
     assert!(scenario.road.offset(end[0], end[1]).abs() < 0.05);
 
-    // The bump alone: it ends 41 m to the left, beyond the road's left edge (5.25 m).
+    // The bump alone (the thesis's penalty, no yield): at the cruise weight of 1e2 it
+    // brakes (to 9.7 m/s) and lets this runner by at 2.77 m in its lane; at 1e5 it
+    // steered round it and off the road. Over the held-out crossing campaign it is not
+    // enough (`docs/models/car.md`: 99 of 200 runs leave the lane, 3 touch).
     let mut steered = crossing();
     steered.tuning.w_yield = 0.0;
     let outcome = run(&steered).unwrap();
-    assert!(outcome.min_distance > 3.0, "{}", outcome.min_distance);
-    assert_eq!(outcome.time_to_return, Some(f64::INFINITY));
-    let end = outcome.trajectory.x.last().unwrap();
-    let edge = 1.5 * steered.road.lane_width;
-    assert!(steered.road.offset(end[0], end[1]) > edge, "{end:?}");
+    assert!(outcome.min_distance > 0.5, "{}", outcome.min_distance);
+    assert!(outcome.min_speed < 12.0, "{}", outcome.min_speed);
 }
 
 /// The runner at (x, y) at t = 0, heading `heading`, at `speed`.
@@ -244,7 +249,7 @@ fn without_the_obstacle_term_the_car_hits_it() {
 }
 
 /// The same avoidance wherever on the corner the car is parked (seen 2.2-6.2 s into the
-/// run): measured 0.93-1.37 m of clearance, back in lane within 5.8 s.
+/// run): measured 1.42-1.73 m of clearance (0.93-1.37 m at the cruise weight of 1e5).
 #[test]
 fn the_avoidance_holds_wherever_the_car_is_parked_on_the_corner() {
     for s in [60.0, 90.0, 120.0] {
@@ -285,27 +290,28 @@ fn the_road_offsets_of_a_bend_and_of_a_straight_road() {
 }
 
 /// With the estimator and the object tracker in the loop (seed 0), the four scenarios
-/// keep clear: measured clearances 1.14 / 1.27 / 2.21 / 2.05 m. The
-/// position estimate stays within 0.1 m of the truth, and the track of the other car
-/// within 0.4-0.75 m (RMS, from 1 s after it starts; measured 0.34 / 0.48 / 0.62 /
-/// 0.65 m), the rear-end's car overtaking through the radars' blind spot beside us.
+/// keep clear by more than 1 m, twice the safety margin issue 38 proposes (measured
+/// 1.62 / 1.40 / 2.36 / 2.07 m; 1.14 / 1.27 / 2.21 / 2.05 m at the cruise weight of 1e5).
+/// The position estimate stays within 0.15 m of the truth, and the track of the other
+/// car within 1 m RMS from 1 s after it starts, less than its half-length (measured
+/// 0.69 / 0.96 / 0.28 / 0.13 m; 0.34 / 0.48 / 0.62 / 0.65 m before: the track is held,
+/// extrapolated, for 3 s after the other car leaves the radars' view, and how far it
+/// drifts then depends on when and where we passed it), the rear-end's car overtaking
+/// through the radars' blind spot beside us.
 #[test]
 fn through_the_sensors_and_the_estimator_the_scenarios_hold() {
-    for (scenario, clearance, track_rms) in [
-        (corner_obstacle(), Some(1.1), 0.4),
-        (frontal(), Some(1.2), 0.55),
-        (rear_end(), Some(2.1), 0.7),
-        (crossing(), Some(1.9), 0.75),
-    ] {
+    for scenario in [corner_obstacle(), frontal(), rear_end(), crossing()] {
         let estimated = run_estimated(&scenario, 0).unwrap();
         let distance = estimated.outcome.min_distance;
-        if let Some(clearance) = clearance {
-            assert!(distance > clearance, "{distance}");
-        }
+        let ((rms, _), _) = estimated.track_error_summary(1.0);
+        println!(
+            "clearance {distance:.3} m, position error {:.3} m worst, {:.3} m RMS, track {rms:.3} m RMS",
+            estimated.worst_position_error, estimated.rms_position_error
+        );
+        assert!(distance > 1.0, "{distance}");
         assert!(estimated.worst_position_error < 0.15);
         assert!(estimated.rms_position_error < 0.06);
-        let ((rms, _), _) = estimated.track_error_summary(1.0);
-        assert!(rms < track_rms, "{rms}");
+        assert!(rms < 1.0, "{rms}");
         assert_eq!(estimated.rejected_readings, 0);
     }
 }
@@ -333,6 +339,8 @@ fn bad_scenarios_are_refused_with_what_is_wrong() {
     refused(&|s| s.other_speed = f64::INFINITY, "other_speed");
     refused(&|s| s.tuning.cruise_speed = f64::NAN, "tuning.cruise_speed");
     refused(&|s| s.tuning.w_cruise = -1.0, "tuning.w_cruise");
+    refused(&|s| s.tuning.r_steer = 0.0, "tuning.r_steer");
+    refused(&|s| s.tuning.r_torque = f64::NAN, "tuning.r_torque");
     refused(&|s| s.tuning.yield_margin = -1.0, "tuning.yield_margin");
     refused(&|s| s.tuning.w_yield = f64::NAN, "tuning.w_yield");
     refused(&|s| s.tuning.yield_floor = 0.0, "tuning.yield_floor");
@@ -350,4 +358,75 @@ fn bad_scenarios_are_refused_with_what_is_wrong() {
         matches!(e, RunError::Sim(_)) && e.to_string().contains("samples"),
         "{e}"
     );
+}
+
+/// The fastest pole of each scenario's loop linearised while cruising straight at
+/// 15 m/s, times the control period: what `local_loop` warns about above
+/// [`SAMPLED_LIMIT`].
+fn fastest_pole_times_period(scenario: &ObstacleScenario) -> f64 {
+    let mut c = controller(scenario).unwrap();
+    c.set_target(straight(&plant(scenario), 15.0).unwrap())
+        .unwrap();
+    let local = local_loop(&c).unwrap();
+    let fastest = local
+        .poles
+        .iter()
+        .map(|p| p.frequency())
+        .fold(0.0, f64::max);
+    fastest * CONTROL_PERIOD
+}
+
+/// The 1 kHz loop can follow the law's gains while the car cruises (issue 38): no pole of
+/// the local loop beyond |λ| T = 0.5 ([`SAMPLED_LIMIT`]) in any scenario (measured 0.41
+/// on the straight roads, a wheel's spin; 0.49 on the corner, linearised at its entry,
+/// straight on the bend). The cruise
+/// weight of 1e5 the scenarios had before put a pair at 2,900 rad/s (|λ| T = 2.9,
+/// checked below), and the torques changed sign 180 times a second with perfect state.
+#[test]
+fn the_obstacle_controllers_loop_is_slow_enough_for_its_period() {
+    for (name, scenario) in scenarios() {
+        let at = fastest_pole_times_period(&scenario);
+        println!("{name}: fastest pole |λ| T = {at:.3}");
+        assert!(at <= SAMPLED_LIMIT, "{name}: |λ| T = {at:.3}");
+    }
+    let mut stiff = frontal();
+    stiff.tuning.w_cruise = 1.0e5;
+    let at = fastest_pole_times_period(&stiff);
+    assert!(at > 2.0, "the old cruise weight: |λ| T = {at:.3}");
+}
+
+/// Cruising on the corner with perfect state and nothing in sight yet (from 1 s, past
+/// the start's settling, to the first sighting of the parked car), the commands hold
+/// still: no input turns back more than once a second or sits at a limit, and none
+/// moves by more than 1 % of its range in one period. At the old cruise weight they
+/// chattered (180 sign changes a second, 95-98 % of the time at a limit).
+#[test]
+fn cruising_with_nothing_in_sight_the_commands_hold_still() {
+    assert_eq!(TUNING.w_cruise, corner_obstacle().tuning.w_cruise);
+    let outcome = run(&corner_obstacle()).unwrap();
+    let seen = outcome.detected_at.expect("the parked car is seen");
+    let traj = &outcome.trajectory;
+    let window: Vec<usize> = (0..traj.t.len())
+        .filter(|&k| traj.t[k] >= 1.0 && traj.t[k] < seen)
+        .collect();
+    assert!(window.len() > 1000, "{} samples", window.len());
+    let times: Vec<f64> = window.iter().map(|&k| traj.t[k]).collect();
+    let (lo, hi) = traj.limits.expect("the commands are bounded");
+    for j in 0..M {
+        let commands: Vec<f64> = window.iter().map(|&k| traj.command[k][j]).collect();
+        let at_limit: Vec<bool> = window.iter().map(|&k| traj.at_limit[k][j]).collect();
+        let range = hi[j] - lo[j];
+        let s = flop_runtime::sim::smoothness::input_smoothness(
+            &times,
+            &commands,
+            &at_limit,
+            Some(range),
+        );
+        println!("input {j}: {s}");
+        assert!(
+            s.reversals_per_s <= 1.0 && s.share_at_limit == 0.0,
+            "input {j}: {s}"
+        );
+        assert!(s.largest_jump <= 0.01 * range, "input {j}: {s}");
+    }
 }

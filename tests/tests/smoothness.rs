@@ -93,11 +93,14 @@ fn the_cornering_cars_commands_turn_back_at_a_drivers_pace() {
 /// servo and the axle torques of an electric drive (a torque loop of about 100 Hz,
 /// whose torque a passenger feels) should turn back no more than 3 times a second
 /// (twice the servo's bandwidth) and sit at a limit less than a tenth of the time.
-/// Today the torques change sign about 150 times a second and sit at a limit 97-98 %
-/// of the time, the steering 130 times (180 and 95-98 % with perfect state; issue 38,
-/// item 2).
+/// At the cruise weight of 1e5 the torques changed sign about 150 times a second and
+/// sat at a limit 97-98 % of the time (a sampled-loop limit cycle,
+/// `docs/theory.md` §20); at 1e2, today's, the roughest input changes sign 28-32 times
+/// a second and reverses 79-82 times, 12-13 % of the time at a limit: the estimate's
+/// noise through the law's gains (0.6-2.8 sign changes a second with perfect state;
+/// issue 38, item 2).
 #[test]
-#[ignore = "issue 38 item 2: the car chatters among obstacles (steering 130, torques 150 sign changes/s)"]
+#[ignore = "issue 38 item 2: the estimate's noise moves the car's commands (about 80 reversals/s, 12 % at a limit)"]
 fn the_car_among_obstacles_commands_what_a_servo_and_a_drive_can_follow() {
     let s = models::studies::car::CarStudy;
     for f in runs(&s, "parked", DRAWS) {

@@ -47,8 +47,14 @@ pub const REAR_BRAKE_LIMIT: f64 = -750.0;
 pub struct Tuning {
     /// Cruise speed (m/s).
     pub cruise_speed: f64,
-    /// Weight of the cruise term w (V − V_cruise)².
+    /// Weight of the cruise term w (V − V_cruise)². With the torques' weight in R it
+    /// sets the speed loop's gain: too high a ratio puts the loop's poles beyond what
+    /// the 1 kHz control period can follow, and the torques chatter ([`TUNING`]).
     pub w_cruise: f64,
+    /// The steering command's weight in R (per rad²).
+    pub r_steer: f64,
+    /// Each axle torque's weight in R (per (N m)²).
+    pub r_torque: f64,
     /// Weight of the lane term.
     pub w_lane: f64,
     /// The lane term's preview distance (m).
@@ -87,9 +93,19 @@ pub struct Tuning {
 }
 
 /// The tuning of the scenarios, found by the scans in `docs/models/car.md`.
+///
+/// The cruise weight is 1e2 (it was 1e5 until issue 38): at 1e5 the law's torque gain
+/// was 3.4e6 N m per m/s and put a pair of the local loop's poles at 2,900 rad/s,
+/// |λ| T = 2.9 at the 1 ms period, so that the sampled loop chattered (the torques
+/// changed sign 180 times a second with perfect state, the steering following through
+/// the front tyre's drag); at 1e3 the fastest pole is at 356 rad/s (|λ| T = 0.36) and
+/// at 1e2 the gain is 3.4e3 N m per m/s, which also keeps the speed estimate's noise
+/// off the torques. Chosen on seed 0's runs, checked on seed 1's (`docs/models/car.md`).
 pub const TUNING: Tuning = Tuning {
     cruise_speed: 15.0,
-    w_cruise: 1.0e5,
+    w_cruise: 1.0e2,
+    r_steer: 1.0e4,
+    r_torque: 1.0e-4,
     w_lane: 1.0e3,
     preview: 5.0,
     w_yaw: 3.0e4,
@@ -309,6 +325,8 @@ impl ObstacleScenario {
         let t = &self.tuning;
         positive("tuning.cruise_speed", t.cruise_speed)?;
         non_negative("tuning.w_cruise", t.w_cruise)?;
+        positive("tuning.r_steer", t.r_steer)?;
+        positive("tuning.r_torque", t.r_torque)?;
         non_negative("tuning.yield_margin", t.yield_margin)?;
         non_negative("tuning.w_yield", t.w_yield)?;
         if self.road.curvature.is_finite()
@@ -466,17 +484,10 @@ fn setup(scenario: &ObstacleScenario) -> Result<Setup, RunError> {
     let plant = plant(scenario);
     let at_start = |source: FlopError| SimError::Controller { t: 0.0, source };
     let x0 = straight(&plant, scenario.start_speed).map_err(at_start)?;
-    let cost = Bike::default_cost();
+    let cost = cost(scenario);
     let mut sim = config(scenario.horizon);
     sim.u_min[1] = REAR_BRAKE_LIMIT;
-    let mut controller = flop(plant, cost).map_err(at_start)?;
-    controller
-        .set_input_limits(sim.u_min, sim.u_max)
-        .map_err(at_start)?;
-    controller.set_saturation(scenario.tuning.saturation);
-    controller
-        .set_saturation_groups(scenario.tuning.saturation_groups)
-        .map_err(at_start)?;
+    let controller = controller(scenario)?;
     Ok(Setup {
         plant,
         x0,
@@ -484,6 +495,38 @@ fn setup(scenario: &ObstacleScenario) -> Result<Setup, RunError> {
         sim,
         controller,
     })
+}
+
+/// The bike's cost with the scenario's weights in R ([`Tuning::r_steer`],
+/// [`Tuning::r_torque`]); the penalty's weights are the plant's parameters ([`plant`]).
+pub fn cost(scenario: &ObstacleScenario) -> flop_runtime::CostSpec<N, M> {
+    let mut cost = Bike::default_cost();
+    let t = &scenario.tuning;
+    cost.r[(0, 0)] = t.r_steer;
+    cost.r[(1, 1)] = t.r_torque;
+    cost.r[(2, 2)] = t.r_torque;
+    cost
+}
+
+/// The scenario's controller as every run starts it: FLOP on [`plant`] and [`cost`],
+/// its commands saturated at the limits of [`config`] (the rear axle's braking at
+/// [`REAR_BRAKE_LIMIT`]) as [`Tuning::saturation`] says, every obstacle term off. What
+/// `flop_runtime::local_loop::local_loop` reads to tell whether the 1 kHz loop can
+/// follow the law's gains.
+pub fn controller(scenario: &ObstacleScenario) -> Result<FlopController<Bike, N, M>, RunError> {
+    scenario.check()?;
+    let at_start = |source: FlopError| SimError::Controller { t: 0.0, source };
+    let mut sim = config(scenario.horizon);
+    sim.u_min[1] = REAR_BRAKE_LIMIT;
+    let mut controller = flop(plant(scenario), cost(scenario)).map_err(at_start)?;
+    controller
+        .set_input_limits(sim.u_min, sim.u_max)
+        .map_err(at_start)?;
+    controller.set_saturation(scenario.tuning.saturation);
+    controller
+        .set_saturation_groups(scenario.tuning.saturation_groups)
+        .map_err(at_start)?;
+    Ok(controller)
 }
 
 /// Runs a scenario with perfect state and perfect sight: the supervisor detects the
