@@ -127,7 +127,7 @@ fn row(name: &str, outcome: &ObstacleOutcome, estimate: Option<(f64, f64)>) -> S
         outcome.time_out_of_lane,
         outcome.peak_lateral_g,
         outcome.min_speed,
-        if outcome.success() { "no" } else { "**yes**" },
+        if outcome.contact() { "**yes**" } else { "no" },
         estimate.map_or("perfect state".to_string(), |(rms, worst)| format!(
             "{rms:.3} m RMS, {worst:.3} m worst"
         )),
@@ -199,7 +199,7 @@ fn main() {
     // The campaigns: 200 runs per scenario through the sensors and the estimator, and
     // the same runs with perfect sight, on the tuning set's seed 0 and the held-out 1.
     let runs = 200;
-    let header = "\n| scenario | seed | sight | runs | no contact | of those, back in lane | never out of lane | refused | smallest clearance | median clearance |\n|---|---|---|---|---|---|---|---|---|---|";
+    let header = "\n| scenario | seed | sight | runs | clear by 0.5 m | no contact | of those, back in lane | never out of lane | refused | smallest clearance | median clearance |\n|---|---|---|---|---|---|---|---|---|---|---|";
     if writeln!(out, "{header}").is_err() {
         return;
     }
@@ -210,8 +210,10 @@ fn main() {
                     continue;
                 };
                 let line = format!(
-                    "| {name} | {seed} | {label} | {} | {} ({:.1} %) | {} | {} | {} | {:.2} m | {:.2} m |",
+                    "| {name} | {seed} | {label} | {} | {} ({:.1} %) | {} ({:.1} %) | {} | {} | {} | {:.2} m | {:.2} m |",
                     c.runs,
+                    c.clear,
+                    100.0 * c.clear_rate(),
                     c.no_contact,
                     100.0 * c.success_rate(),
                     c.rejoined,

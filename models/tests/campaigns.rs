@@ -101,11 +101,11 @@ fn the_catamaran_reaches_its_target_in_a_held_out_campaign() {
     );
 }
 
-/// The car's obstacles through its sensors and estimator, on seed 1: the parked car
-/// 197 of 200 without contact (95.7-99.5 %), the oncoming car 194 (93.6-98.6 %), the
-/// car from behind 197 (95.7-99.5 %), the red-light runner 200 (98.1-100 %), at the
-/// cruise weight of 1e2 (at 1e5: 193, 193, 199 and 200). The lower bounds above 88,
-/// 88, 93 and 95 %.
+/// The car's obstacles through its sensors and estimator, on seed 1, a run succeeding
+/// when it keeps the 0.5 m safety margin: the parked car 195 of 200 (94.3-98.9 %), the
+/// oncoming car 194 (93.6-98.6 %), the car from behind 197 (95.7-99.5 %), the red-light
+/// runner 200 (98.1-100 %); at the cruise weight of 1e5, without contact, 193, 193, 199
+/// and 200. The lower bounds above 88, 88, 93 and 95 %.
 #[test]
 fn the_car_keeps_clear_of_the_obstacles_in_held_out_campaigns() {
     for (name, floor) in [

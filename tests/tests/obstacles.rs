@@ -88,7 +88,7 @@ fn the_car_steps_aside_for_a_faster_car_from_behind_and_returns() {
     let mut blind = rear_end();
     blind.sensors.retain(|s| s.name != "rear radar");
     let blind = run(&blind).unwrap();
-    assert!(!blind.success(), "{}", blind.min_distance);
+    assert!(blind.contact(), "{}", blind.min_distance);
 }
 
 /// (d): the car yields to the red-light runner (`docs/theory.md` §20): it brakes so

@@ -3,7 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 
-use super::obstacles::{scenarios, ObstacleScenario, Placement};
+use super::obstacles::{scenarios, ObstacleScenario, Placement, SAFETY_MARGIN};
 
 /// What a campaign of runs of one scenario found.
 #[derive(Clone, Debug, PartialEq)]
@@ -12,6 +12,9 @@ pub struct Campaign {
     pub runs: usize,
     /// Runs without contact.
     pub no_contact: usize,
+    /// Runs that kept the safety margin ([`SAFETY_MARGIN`], 0.5 m): the campaign's
+    /// successes.
+    pub clear: usize,
     /// Runs without contact that were back in their lane, for good, by the end.
     pub rejoined: usize,
     /// Runs without contact that never left their lane.
@@ -29,6 +32,11 @@ impl Campaign {
     /// The share of runs without contact.
     pub fn success_rate(&self) -> f64 {
         self.no_contact as f64 / self.runs.max(1) as f64
+    }
+
+    /// The share of runs that kept the safety margin ([`SAFETY_MARGIN`]).
+    pub fn clear_rate(&self) -> f64 {
+        self.clear as f64 / self.runs.max(1) as f64
     }
 }
 
@@ -132,7 +140,7 @@ pub fn campaign(name: &str, runs: usize, seed: u64, sight: Sight) -> Option<Camp
                         .outcome
                 }
             };
-            let rejoined = o.success() && o.time_to_return.is_none_or(f64::is_finite);
+            let rejoined = !o.contact() && o.time_to_return.is_none_or(f64::is_finite);
             Some((o.min_distance, rejoined, o.time_to_return.is_none()))
         })
         .collect();
@@ -149,6 +157,7 @@ pub fn campaign(name: &str, runs: usize, seed: u64, sight: Sight) -> Option<Camp
     Some(Campaign {
         runs,
         no_contact: ok.len(),
+        clear: ok.iter().filter(|(d, _, _)| *d >= SAFETY_MARGIN).count(),
         rejoined: ok.iter().filter(|(_, r, _)| *r).count(),
         in_lane: ok.iter().filter(|(_, _, l)| *l).count(),
         errors: results.iter().filter(|r| r.is_none()).count(),

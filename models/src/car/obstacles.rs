@@ -419,10 +419,26 @@ pub struct ObstacleOutcome {
     pub trajectory: Trajectory<N, M>,
 }
 
+/// The clearance (m) between the two footprints a run must keep to succeed (issue 38).
+///
+/// The footprints are bare rectangles of the body, 3.54 m × 1.64 m: the mirrors, which
+/// stand out about 0.1-0.15 m a side on a car of this class (assumed), are not in
+/// them, nor is the error of where a real car knows it is (here 0.065 m at worst,
+/// `docs/models/car.md`). Half a metre leaves a quarter of a metre for what the model
+/// does not hold, at the scenarios' 15 m/s; a driver's lateral margin to a parked car
+/// is usually larger (about 1 m), which the campaigns report beside it.
+pub const SAFETY_MARGIN: f64 = 0.5;
+
 impl ObstacleOutcome {
-    /// No contact.
+    /// The footprints touched.
+    pub fn contact(&self) -> bool {
+        self.min_distance <= 0.0
+    }
+
+    /// Kept the [`SAFETY_MARGIN`]: the footprints never came closer than 0.5 m. (Until
+    /// issue 38 this was "no contact", now [`ObstacleOutcome::contact`].)
     pub fn success(&self) -> bool {
-        self.min_distance > 0.0
+        self.min_distance >= SAFETY_MARGIN
     }
 }
 

@@ -502,7 +502,7 @@ impl Study for CarStudy {
                 };
                 Ok(CampaignPlan {
                     draws: format!("{draws}, uniformly{through}"),
-                    success: "no contact: the footprints never touch".into(),
+                    success: "clear by the safety margin: the footprints never come within 0.5 m (models::car::obstacles::SAFETY_MARGIN)".into(),
                     metrics: &OBSTACLE_METRICS,
                     rank_by: 0,
                     // The obstacle terms' weights, widths, look-ahead and the yield's

@@ -321,11 +321,12 @@ pub(super) fn outcome(s: &CarScenario) -> Result<Outcome, StudyError> {
         }
         CarScenario::Obstacle { .. } => {
             let (_, (passage, _)) = obstacle_run(s)?;
-            let verdict = match (passage.success(), passage.time_to_return) {
-                (false, _) => "contact",
-                (true, None) => "in lane",
-                (true, Some(t)) if t.is_finite() => "back in lane",
-                (true, Some(_)) => "out of lane at the end",
+            let verdict = match (passage.contact(), passage.success(), passage.time_to_return) {
+                (true, _, _) => "contact",
+                (false, false, _) => "within the safety margin",
+                (false, true, None) => "in lane",
+                (false, true, Some(t)) if t.is_finite() => "back in lane",
+                (false, true, Some(_)) => "out of lane at the end",
             };
             Ok(Outcome {
                 success: passage.success(),
@@ -457,7 +458,7 @@ fn obstacle_summary(o: &Passage) {
     let seconds = |t: f64| format!("{} s", fixed(t, 2));
     say!(
         "{:<8} {:>13} {:>11} {:>12} {:>13} {:>13} {:>13}",
-        if o.success() { "no" } else { "yes" },
+        if o.contact() { "yes" } else { "no" },
         format!("{} m", fixed(o.min_distance, 3)),
         o.detected_at.map_or("never".into(), seconds),
         seconds(o.time_out_of_lane),
