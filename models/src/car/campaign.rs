@@ -3,7 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 
-use super::obstacles::{scenarios, ObstacleScenario, Placement, SAFETY_MARGIN};
+use super::obstacles::{scenarios, ObstacleScenario, Placement};
 
 /// What a campaign of runs of one scenario found.
 #[derive(Clone, Debug, PartialEq)]
@@ -12,7 +12,7 @@ pub struct Campaign {
     pub runs: usize,
     /// Runs without contact.
     pub no_contact: usize,
-    /// Runs that kept the safety margin ([`SAFETY_MARGIN`], 0.5 m): the campaign's
+    /// Runs that kept the safety margin ([`SAFETY_MARGIN`](super::obstacles::SAFETY_MARGIN), 0.5 m): the campaign's
     /// successes.
     pub clear: usize,
     /// Runs without contact that were back in their lane, for good, by the end.
@@ -34,7 +34,7 @@ impl Campaign {
         self.no_contact as f64 / self.runs.max(1) as f64
     }
 
-    /// The share of runs that kept the safety margin ([`SAFETY_MARGIN`]).
+    /// The share of runs that kept the safety margin ([`SAFETY_MARGIN`](super::obstacles::SAFETY_MARGIN)).
     pub fn clear_rate(&self) -> f64 {
         self.clear as f64 / self.runs.max(1) as f64
     }
@@ -157,7 +157,10 @@ pub fn campaign(name: &str, runs: usize, seed: u64, sight: Sight) -> Option<Camp
     Some(Campaign {
         runs,
         no_contact: ok.len(),
-        clear: ok.iter().filter(|(d, _, _)| *d >= SAFETY_MARGIN).count(),
+        clear: ok
+            .iter()
+            .filter(|(d, _, _)| *d >= super::obstacles::SAFETY_MARGIN)
+            .count(),
         rejoined: ok.iter().filter(|(_, r, _)| *r).count(),
         in_lane: ok.iter().filter(|(_, _, l)| *l).count(),
         errors: results.iter().filter(|r| r.is_none()).count(),
