@@ -501,8 +501,7 @@ fn setup(scenario: &ObstacleScenario) -> Result<Setup, RunError> {
     let at_start = |source: FlopError| SimError::Controller { t: 0.0, source };
     let x0 = straight(&plant, scenario.start_speed).map_err(at_start)?;
     let cost = cost(scenario);
-    let mut sim = config(scenario.horizon);
-    sim.u_min[1] = REAR_BRAKE_LIMIT;
+    let sim = sim_config(scenario);
     let controller = controller(scenario)?;
     Ok(Setup {
         plant,
@@ -511,6 +510,14 @@ fn setup(scenario: &ObstacleScenario) -> Result<Setup, RunError> {
         sim,
         controller,
     })
+}
+
+/// The simulation settings of a scenario's run: [`config`] over its horizon, the rear
+/// axle's braking limited to [`REAR_BRAKE_LIMIT`].
+fn sim_config(scenario: &ObstacleScenario) -> flop_runtime::SimConfig<M> {
+    let mut sim = config(scenario.horizon);
+    sim.u_min[1] = REAR_BRAKE_LIMIT;
+    sim
 }
 
 /// The bike's cost with the scenario's weights in R ([`Tuning::r_steer`],
@@ -532,8 +539,7 @@ pub fn cost(scenario: &ObstacleScenario) -> flop_runtime::CostSpec<N, M> {
 pub fn controller(scenario: &ObstacleScenario) -> Result<FlopController<Bike, N, M>, RunError> {
     scenario.check()?;
     let at_start = |source: FlopError| SimError::Controller { t: 0.0, source };
-    let mut sim = config(scenario.horizon);
-    sim.u_min[1] = REAR_BRAKE_LIMIT;
+    let sim = sim_config(scenario);
     let mut controller = flop(plant(scenario), cost(scenario)).map_err(at_start)?;
     controller
         .set_input_limits(sim.u_min, sim.u_max)
